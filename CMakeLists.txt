@@ -26,7 +26,9 @@ if(NOT CMAKE_VERSION VERSION_LESS 3.12)
   set(PECC_GLOB_FLAGS CONFIGURE_DEPENDS)
 endif()
 
-file(GLOB PECC_SCRIPTS ${PECC_GLOB_FLAGS} RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/scripts/*)
+# nodes/: the ROS nodes' executables; scripts/: the offline tools. Both are a few lines calling a main().
+file(GLOB PECC_SCRIPTS ${PECC_GLOB_FLAGS} RELATIVE ${PROJECT_SOURCE_DIR}
+  ${PROJECT_SOURCE_DIR}/nodes/* ${PROJECT_SOURCE_DIR}/scripts/*)
 catkin_install_python(PROGRAMS ${PECC_SCRIPTS}
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 

@@ -179,7 +179,7 @@ def run_profiled_node(out_path):
     main_profiler = cProfile.Profile(cpu_timer)
     profiles.append(main_profiler)
     main_profiler.enable()
-    from pecc_ros1.ros.node import main as node_main
+    from pecc_ros1.ros.robot.node import main as node_main
     try:
         return node_main()
     finally:
@@ -210,7 +210,7 @@ class Children(object):
         return popen
 
     def stop_all(self):
-        from pecc_ros1.ros.processes import stop_process
+        from pecc_ros1.ros.tools.processes import stop_process
         for _, popen, log in reversed(self.popens):
             stop_process(popen, 10.0)
             log.close()
@@ -252,7 +252,7 @@ def master_up(uri):
 
 
 def node_params(args, work_dir):
-    from pecc_ros1.hardware.fake_sysfs import make_xavier_cpufreq_tree
+    from pecc_ros1.testing.fake_sysfs import make_xavier_cpufreq_tree
     return {
         'profile': os.path.join(PACKAGE_DIR, 'config', 'profiles', 'xavier_reference.csv'),
         'rails': [{'name': name.upper(), 'topic': '/ina_publisher/%s' % name, 'type': 'Float64'}
@@ -286,7 +286,7 @@ class FirstDecision(object):
 def measure(args):
     import rospy
     work_dir = tempfile.mkdtemp(prefix='pecc_node_overhead_')
-    from pecc_ros1.ros.processes import free_port
+    from pecc_ros1.ros.tools.processes import free_port
     port = args.port or free_port()
     uri = 'http://127.0.0.1:%d' % port
     env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=work_dir, ROS_LOG_DIR=os.path.join(work_dir, 'log'))

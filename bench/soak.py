@@ -93,7 +93,7 @@ class SoakDriver(object):
         import rospy
         from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
         from pecc_ros1.msg import PeccStatus
-        from pecc_ros1.ros.demo_client import send_goal_and_wait, wait_until_metering
+        from pecc_ros1.ros.sim.demo_client import send_goal_and_wait, wait_until_metering
         from pecc_ros1.sim.routes import get_route
         from pecc_ros1.srv import SetBudget
 
@@ -252,7 +252,7 @@ def main(argv=None):
     work_dir = os.path.abspath(args.work_dir) if args.work_dir else tempfile.mkdtemp(prefix='pecc_soak_')
     if not os.path.isdir(work_dir):
         os.makedirs(work_dir)
-    from pecc_ros1.ros.processes import free_port
+    from pecc_ros1.ros.tools.processes import free_port
     port = args.port or free_port()
     uri = 'http://127.0.0.1:%d' % port
     os.environ.update(ROS_MASTER_URI=uri, ROS_LOG_DIR=os.path.join(work_dir, 'log'))
@@ -281,7 +281,7 @@ def main(argv=None):
         status = 1 if problems else 0
         print('soak %s; files in %s' % ('FAILED' if problems else 'passed', work_dir))
     finally:
-        from pecc_ros1.ros.processes import stop_process
+        from pecc_ros1.ros.tools.processes import stop_process
         for popen in reversed(processes):
             stop_process(popen, 30.0)
         log.close()

@@ -7,7 +7,7 @@
              scan_topic:=/front/scan cmd_vel_topic:=/move_base/cmd_vel speed_cap_topic:=/rd_guard/speed_cap_mps
        Outputs: ~latency_s, ~observed_rd_m, ~stats (Float64MultiArray), /diagnostics and, with the guard,
        the latched cap (std_msgs/Float64 [m/s]; +inf = released) on speed_cap_topic.
-       The defaults are the node's (pecc_ros1/ros/latency_monitor.py documents every parameter); any
+       The defaults are the node's (pecc_ros1/ros/robot/latency_monitor.py documents every parameter); any
        other parameter can come from a YAML given as params. Under a simulator or a bag, set /use_sim_time
        (use_sim_time:=true): command times are ROS times, so they must be on the scans' clock. -->
   <arg name="guard_enabled" default="false" doc="run the RD guard (publish a speed cap)"/>

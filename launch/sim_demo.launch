@@ -27,7 +27,7 @@
   <!-- Made while the launch file is read, before any node starts: pecc_node's cpufreq backend needs it at
        start-up. The command prints the tree's cpu root. -->
   <param name="/sim_agr/cpufreq_root"
-         command="$(find pecc_ros1)/scripts/sim_agr --make-cpufreq-tree $(arg work_dir)/sysfs"/>
+         command="$(find pecc_ros1)/nodes/sim_agr --make-cpufreq-tree $(arg work_dir)/sysfs"/>
 
   <node pkg="pecc_ros1" type="sim_agr" name="sim_agr" output="$(arg output)" required="true">
     <param name="route" value="$(arg route)"/>

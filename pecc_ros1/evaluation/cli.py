@@ -2,7 +2,7 @@
 and the plots into --out (see --help). No ROS master is needed.
 
 With --through-ros N, N of the grid's setups are also run end to end through ROS (sim_agr + pecc_node
-under a master and roslaunch of their own, pecc_ros1.ros.ros_eval) and compared with their in-process
+under a master and roslaunch of their own, pecc_ros1.ros.tools.ros_eval) and compared with their in-process
 twins (ros_compare.compare_runs); the comparison goes into summary.json and report.md, the ROS runs into
 ros_runs.csv. That needs the catkin workspace sourced (devel/setup.bash) and is the only part that
 imports ROS: ros_eval is loaded only when the flag is given.
@@ -115,8 +115,8 @@ def parse(argv=None):
 
 def load_compare_through_ros():
     # type: () -> Callable
-    """pecc_ros1.ros.ros_eval.compare_through_ros, imported only now (it needs rospy and the workspace)."""
-    from pecc_ros1.ros.ros_eval import compare_through_ros
+    """pecc_ros1.ros.tools.ros_eval.compare_through_ros, imported only now (it needs rospy and the workspace)."""
+    from pecc_ros1.ros.tools.ros_eval import compare_through_ros
     return compare_through_ros
 
 

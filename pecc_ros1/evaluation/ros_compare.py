@@ -1,6 +1,6 @@
 """Runs through ROS compared with the in-process runs of the same setups.
 
-pecc_ros1.ros.ros_eval drives some setups end to end through ROS (sim_agr + pecc_node + a master of their
+pecc_ros1.ros.tools.ros_eval drives some setups end to end through ROS (sim_agr + pecc_node + a master of their
 own) and makes rows with the keys of grid.run_rows() (at least controller, route, rd_des_m, budget_level,
 seed, duration_s, energy_j, ebu); compare_runs() sets them against their in-process twins (pecc_evaluate
 --through-ros N does both). This module is ROS-free.

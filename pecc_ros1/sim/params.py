@@ -5,7 +5,7 @@ name raises TypeError at construction, so a typo never silently falls back to a 
 
 The numbers describe a ~22 kg two-hoverboard-motor robot with a Jetson AGX Xavier, an RPLidar S1 and a
 camera, calibrated so that profiling the simulator over the paper's grid reproduces the paper's published
-figures (see pecc_ros1.sim.profiling and test/unit/test_sim_calibration.py).
+figures (see pecc_ros1.profiling.reference and test/unit/test_sim_calibration.py).
 """
 import math
 from typing import Dict

@@ -3,7 +3,7 @@ import collections
 import math
 from typing import Dict, Optional, Union
 
-from pecc_ros1.metrics import percentile, reaction_distance_m, weighted_percentile
+from pecc_ros1.run_stats import percentile, reaction_distance_m, weighted_percentile
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.params import SimParams
 from pecc_ros1.sim.physics import AgrSim
@@ -17,7 +17,7 @@ RunSummary.__doc__ = """What one run did. Units in the names; energy_j and power
 
 power_w = energy_j / duration_s; rail_power_w: mean power per rail {rail: W}; avg_speed_mps =
 distance_m / duration_s; speed_p95_mps: 95th percentile of the speed while moving (time-weighted);
-rd_m = speed_p95_mps x latency_mean_s (pecc_ros1.metrics.reaction_distance_m); plan_version: 1 +
+rd_m = speed_p95_mps x latency_mean_s (pecc_ros1.run_stats.reaction_distance_m); plan_version: 1 +
 number of replans; watchdog_releases / rearms / full_stops: motor-controller stop-and-go counters;
 released_fraction: share of the run the drive was released by the watchdog. f_hz and s_max_mps are
 the pair at the end of the run (for a fixed-pair run, the pair)."""
@@ -62,7 +62,7 @@ def sweep_row(summary, run=None):
     # type: (RunSummary, Optional[int]) -> Dict[str, object]
     """The summary as one profiling-sweep CSV row: f_hz, s_max_mps, run, route, duration_s, distance_m,
     energy_j, power_w, power_<RAIL>_w..., latency_mean_s, latency_p95_s, latency_max_s, avg_speed_mps,
-    rd_m, succeeded (1/0) (pecc_ros1.sweep_log's columns; run defaults to the seed)."""
+    rd_m, succeeded (1/0) (pecc_ros1.profiling.sweep_log's columns; run defaults to the seed)."""
     row = collections.OrderedDict()
     values = summary._asdict()
     for column in SWEEP_COLUMNS:

@@ -30,10 +30,10 @@ from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float32, Float64
 
-from pecc_ros1.hardware.fake_sysfs import make_xavier_cpufreq_tree
+from pecc_ros1.testing.fake_sysfs import make_xavier_cpufreq_tree
 from pecc_ros1.ledger import read_ledger
 from pecc_ros1.profile import Profile
-from pecc_ros1.ros.processes import stop_process
+from pecc_ros1.ros.tools.processes import stop_process
 # test/ holds the profile pytest uses too (one definition of it).
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.realpath(__file__))))
 from closed_form_profile import closed_form_profile  # noqa: E402

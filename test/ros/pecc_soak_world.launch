@@ -12,7 +12,7 @@
 
   <param name="/use_sim_time" value="true"/>
   <param name="/sim_agr/cpufreq_root"
-         command="$(find pecc_ros1)/scripts/sim_agr --make-cpufreq-tree $(arg work_dir)/sysfs"/>
+         command="$(find pecc_ros1)/nodes/sim_agr --make-cpufreq-tree $(arg work_dir)/sysfs"/>
 
   <node pkg="pecc_ros1" type="sim_agr" name="sim_agr" required="true" output="$(arg output)">
     <param name="route" value="RS"/>

@@ -22,8 +22,8 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
-from pecc_ros1.hardware import fake_sysfs
-from pecc_ros1.ros.dwa_standin import DwaStandin
+from pecc_ros1.testing import fake_sysfs
+from pecc_ros1.ros.sim.dwa_standin import DwaStandin
 
 F_MAX_HZ = 2265.6e6
 CONTROL_DT_S = 0.02

@@ -21,9 +21,9 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
-from pecc_ros1.hardware import fake_sysfs
+from pecc_ros1.testing import fake_sysfs
 from pecc_ros1.msg import PeccStatus
-from pecc_ros1.ros.demo_client import read_ledger_record, wait_until_metering
+from pecc_ros1.ros.sim.demo_client import read_ledger_record, wait_until_metering
 from pecc_ros1.sim.routes import get_route
 from pecc_ros1.srv import SetBudget
 import waiting

@@ -14,7 +14,7 @@ import rostest
 import yaml
 from std_msgs.msg import Float64
 
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 
 INA260_W = 6.5
 RAILS_W = dict(fs.XAVIER_RAILS_W)

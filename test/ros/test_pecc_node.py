@@ -20,7 +20,7 @@ from dynamic_reconfigure.client import Client
 from std_msgs.msg import Float64
 
 import pecc_fixtures as fx
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.decide import choose_ee, choose_fixed, choose_pecc
 from pecc_ros1.srv import SetBudget
 

@@ -21,7 +21,7 @@ import rospy
 import rostest
 
 import waiting
-from pecc_ros1.ros.processes import free_port
+from pecc_ros1.ros.tools.processes import free_port
 
 ROUTE = 'RS'
 SEED = 3                        # sim_demo.launch's default seed

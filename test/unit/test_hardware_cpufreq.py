@@ -7,7 +7,7 @@ from hypothesis import given, settings, HealthCheck
 from hypothesis import strategies as st
 
 from pecc_ros1.hardware import _sysfs
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.cpufreq import (CpuFreq, CpuFreqError, CpuFreqPermissionError, CpuFreqSnapshot,
                                         discover_policy_dirs)
 

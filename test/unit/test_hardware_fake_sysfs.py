@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 
 
 def read(path):

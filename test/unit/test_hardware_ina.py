@@ -7,7 +7,7 @@ import sys
 import pytest
 
 from pecc_ros1.hardware import _sysfs
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.ina import (Ina260Hwmon, Ina260I2c, Ina3221Hwmon, Ina3221Iio, InaDeviceError, InaError,
                                     InaReadError, IneReadError, MultiRailReader, discover_rail_readers,
                                     open_rail_reader)

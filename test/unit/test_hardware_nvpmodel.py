@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.nvpmodel import (NvpModel, NvpModelError, NvpModeState, load_nvpmodel_conf,
                                          parse_nvpmodel_conf)
 

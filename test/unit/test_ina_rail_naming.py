@@ -4,10 +4,10 @@ import functools
 import pytest
 import rosgraph.names
 
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.ina import (INA260_RAIL_NAME, Ina260Hwmon, Ina260I2c, InaDeviceError, discover_rail_readers,
                                     open_rail_reader)
-from pecc_ros1.ros.ina_publisher import check_rail_topics, parse_rail_name, parse_rails, rail_topics
+from pecc_ros1.ros.robot.ina_publisher import check_rail_topics, parse_rail_name, parse_rails, rail_topics
 
 
 def resolver(node_name):

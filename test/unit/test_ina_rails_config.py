@@ -14,14 +14,14 @@ import pytest
 import rosgraph.names
 import yaml
 
-from pecc_ros1.hardware import fake_sysfs as fs
+from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, open_rail_reader
 from pecc_ros1.profile import Profile
-from pecc_ros1.profiling_sweep import SimSweepBackend
-from pecc_ros1.ros.ina_publisher import check_rail_topics, topic_name_for
-from pecc_ros1.ros.params import parse_rails
+from pecc_ros1.profiling.sweep import SimSweepBackend
+from pecc_ros1.ros.robot.ina_publisher import check_rail_topics, topic_name_for
+from pecc_ros1.param_checks import parse_rails
 from pecc_ros1.sim import compute
-from pecc_ros1.sweep_log import rail_column
+from pecc_ros1.profiling.sweep_log import rail_column
 
 PACKAGE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT_RAILS = os.path.join(PACKAGE, 'config', 'rails_xavier_ina3221_ina260.yaml')

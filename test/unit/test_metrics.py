@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from pecc_ros1.metrics import percentile, reaction_distance_m, weighted_percentile
+from pecc_ros1.run_stats import percentile, reaction_distance_m, weighted_percentile
 
 
 def test_weighted_percentile():

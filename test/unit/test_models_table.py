@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hand_built_models as hb
-from pecc_ros1.hardware.fake_sysfs import make_xavier_cpufreq_tree
+from pecc_ros1.testing.fake_sysfs import make_xavier_cpufreq_tree
 from pecc_ros1.models import table
 from pecc_ros1.models.table_cli import main
 from pecc_ros1.profile import Profile
@@ -112,7 +112,7 @@ def test_the_script_never_imports_torch(models_dir, tmp_path):
         '    runpy.run_path(%r, run_name="__main__")' % SCRIPT,
         'except SystemExit as end:',
         '    assert end.code == 0, end.code',
-        'import pecc_ros1.ros.params  # the node\'s side of the table',
+        'import pecc_ros1.param_checks  # the node\'s side of the table',
         'assert not attempts and "torch" not in sys.modules, attempts',
     ])
     subprocess.check_call([sys.executable, '-c', script], env=dict(os.environ, PYTHONPATH=REPO), cwd=str(tmp_path))

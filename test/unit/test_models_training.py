@@ -4,7 +4,7 @@ import io
 import numpy as np
 import pytest
 
-from pecc_ros1.models import synthetic
+from pecc_ros1.testing import synthetic
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.mlp import MlpModel
 from pecc_ros1.models.training import (ProgressBar, lookup_table, pair_means, plot_model, split_pairs,

@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from pecc_ros1 import profiling_sweep as ps
-from pecc_ros1.hardware.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
-from pecc_ros1.sweep_log import SweepLog, SweepLogError, read_runs, run_key
+from pecc_ros1.profiling import sweep as ps
+from pecc_ros1.testing.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
+from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, read_runs, run_key
 
 XAVIER_HZ = [khz * 1000.0 for khz in XAVIER_CARMEL_FREQUENCIES_KHZ]
 

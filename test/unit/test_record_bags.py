@@ -17,8 +17,8 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64, String
 from tf2_msgs.msg import TFMessage
 
-from pecc_ros1.ros import record_bags
-from pecc_ros1.ros.record_bags import RAIL_TOPICS, SCENARIOS, check_bag, keep_bag
+from pecc_ros1.ros.tools import record_bags
+from pecc_ros1.ros.tools.record_bags import RAIL_TOPICS, SCENARIOS, check_bag, keep_bag
 
 TWO_TASKS = SCENARIOS['sim_two_tasks']  # a goal driven to its end, then one cancelled
 TASKS = (('g1', 5.0, 10.0, GoalStatus.SUCCEEDED), ('g2', 11.0, 14.0, GoalStatus.PREEMPTED))

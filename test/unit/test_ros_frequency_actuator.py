@@ -7,9 +7,9 @@ import threading
 import pytest
 
 from pecc_ros1.hardware import _sysfs
-from pecc_ros1.hardware import fake_sysfs as fs
-from pecc_ros1.ros.frequency_actuator import FrequencyActuator, FrequencyBackendError, make_frequency_backend
-from pecc_ros1.ros.mailbox import LatestRequestWorker
+from pecc_ros1.testing import fake_sysfs as fs
+from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
+from pecc_ros1.actuators.worker import LatestRequestWorker
 
 POLICIES = ('policy0', 'policy2', 'policy4', 'policy6')
 
@@ -85,7 +85,7 @@ def test_a_refused_write_is_logged_once_then_frequency_control_stays_off(cpu_roo
                                                                          error_number, hint):
     actuator = started(make_frequency_backend('cpufreq', cpu_root))
     refuse_writes(monkeypatch, os.path.join('policy4', 'scaling_setspeed'), error_number)
-    with caplog.at_level(logging.ERROR, logger='pecc_ros1.ros.frequency_actuator'):
+    with caplog.at_level(logging.ERROR, logger='pecc_ros1.actuators.frequency'):
         for f_hz in (2265600000.0, 1574400000.0, 1113600000.0):
             actuator.request(f_hz)
             assert actuator.wait_idle(2.0)

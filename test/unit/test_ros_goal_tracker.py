@@ -1,5 +1,5 @@
 """Tasks from move_base's action topics (ROS-free GoalTracker)."""
-from pecc_ros1.ros.goal_tracker import (ABORTED, ACTIVE, END, LOST, PENDING, PREEMPTED, PREEMPTING, RECALLED,
+from pecc_ros1.goal_tracker import (ABORTED, ACTIVE, END, LOST, PENDING, PREEMPTED, PREEMPTING, RECALLED,
                                         REJECTED, START, SUCCEEDED, GoalTracker, TaskEvent)
 
 

@@ -4,7 +4,7 @@ The rostest (test/ros/test_latency_monitor.py) runs the whole node on sim time.
 """
 import pytest
 
-from pecc_ros1.ros.latency_monitor import ScanCommandLatency
+from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency
 
 
 def test_zero_times_are_unset_not_stamps():

@@ -2,7 +2,7 @@
 import json
 
 from pecc_ros1.ledger import TaskLedger, read_ledger
-from pecc_ros1.ros.ledger_file import set_aside_cut_ledger_line
+from pecc_ros1.ledger_file import set_aside_cut_ledger_line
 
 
 def test_a_cut_last_line_is_moved_aside_and_appends_stay_valid(tmp_path):

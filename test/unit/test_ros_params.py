@@ -1,7 +1,7 @@
 """pecc_node's parameter validation (ROS-free)."""
 import pytest
 
-from pecc_ros1.ros.params import (ConfigError, check_choice, check_non_negative, check_positive,
+from pecc_ros1.param_checks import (ConfigError, check_choice, check_non_negative, check_positive,
                                   parse_nvpmodel_modes, parse_rails, settings_from_config)
 
 CONFIG = {'mode': 'pecc_delta', 'rd_des': 0.7, 'omega': 2.0, 'delta': 5.0, 'budget': 100.0, 'fixed_f_hz': 1.5e9,

@@ -13,8 +13,8 @@ import pytest
 rospy = pytest.importorskip('rospy')
 move_base_msgs = pytest.importorskip('move_base_msgs.msg')
 
-from pecc_ros1.ros.params import ConfigError  # noqa: E402
-from pecc_ros1.ros.pose_source import PoseSource  # noqa: E402
+from pecc_ros1.param_checks import ConfigError  # noqa: E402
+from pecc_ros1.ros.robot.pose_source import PoseSource  # noqa: E402
 
 TIMEOUT_S = 3.0
 

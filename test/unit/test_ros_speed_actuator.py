@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from pecc_ros1.ros.speed_actuator import SpeedActuator, SpeedServerUnavailable, cap_values
+from pecc_ros1.actuators.speed import SpeedActuator, SpeedServerUnavailable, cap_values
 
 DWA_DEFAULTS = {'max_vel_x': 0.55, 'max_vel_trans': 0.55, 'min_vel_x': 0.0, 'min_vel_trans': 0.1,
                 'max_vel_theta': 1.0}
@@ -196,7 +196,7 @@ def test_a_change_behind_its_back_is_warned_once_and_not_fought(make, caplog):
     actuator = make(server)
     actuator.request_cap(1.2)
     assert actuator.wait_synced(2.0)
-    with caplog.at_level(logging.WARNING, logger='pecc_ros1.ros.speed_actuator'):
+    with caplog.at_level(logging.WARNING, logger='pecc_ros1.actuators.speed'):
         server.set_externally(max_vel_x=0.3, max_vel_trans=0.3)  # move_slow_and_clear
         server.set_externally(max_vel_x=0.3, max_vel_trans=0.3)  # the same again: no second warning
     warnings = [r for r in caplog.records if 'behind PECC' in r.getMessage()]
@@ -219,7 +219,7 @@ def test_a_change_behind_its_back_is_warned_once_and_not_fought(make, caplog):
 def test_its_own_writes_are_not_overrides(make, caplog):
     server = FakeDwa()
     actuator = make(server)
-    with caplog.at_level(logging.WARNING, logger='pecc_ros1.ros.speed_actuator'):
+    with caplog.at_level(logging.WARNING, logger='pecc_ros1.actuators.speed'):
         for cap in (0.5, 1.0, 0.7, 1.3):
             actuator.request_cap(cap)
             assert actuator.wait_synced(2.0)
@@ -280,7 +280,7 @@ def test_a_server_without_speed_caps_is_refused(make):
 def test_a_clamped_cap_is_reported(make, caplog):
     server = FakeDwa(max_trans=1.0)
     actuator = make(server)
-    with caplog.at_level(logging.WARNING, logger='pecc_ros1.ros.speed_actuator'):
+    with caplog.at_level(logging.WARNING, logger='pecc_ros1.actuators.speed'):
         actuator.request_cap(1.5)
         assert actuator.wait_synced(2.0)
         wait_until(lambda: [r for r in caplog.records if 'clamped' in r.getMessage()])  # logged after the sync
@@ -291,7 +291,7 @@ def test_a_clamped_cap_is_reported(make, caplog):
 def test_raising_the_cap_above_what_dwa_was_configured_with_is_warned_once(make, caplog):
     server = FakeDwa()
     actuator = make(server)
-    with caplog.at_level(logging.WARNING, logger='pecc_ros1.ros.speed_actuator'):
+    with caplog.at_level(logging.WARNING, logger='pecc_ros1.actuators.speed'):
         for cap in (0.5, 1.2, 0.4, 1.5):
             actuator.request_cap(cap)
             assert actuator.wait_synced(2.0)

@@ -1,7 +1,7 @@
 """pecc_node's ~table_f_hz (the frequencies of a table built from ~models_dir): parsed, or refused by name."""
 import pytest
 
-from pecc_ros1.ros.params import TABLE_SPEED_PARAMS, ConfigError, parse_table_f_hz
+from pecc_ros1.param_checks import TABLE_SPEED_PARAMS, ConfigError, parse_table_f_hz
 
 
 @pytest.mark.parametrize('value', [None, '', []])

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pecc_ros1.ros.demo_client import make_run, parse_controllers, read_ledger_record, summary_table
+from pecc_ros1.ros.sim.demo_client import make_run, parse_controllers, read_ledger_record, summary_table
 
 
 def _ledger_line(task_id, energy_j, duration_s, pairs):

@@ -4,7 +4,7 @@ import math
 import pytest
 
 from pecc_ros1.evaluation.ros_compare import compare_runs
-from pecc_ros1.ros.ros_eval import SETUP_FIELDS, pick_setups, ros_row
+from pecc_ros1.ros.tools.ros_eval import SETUP_FIELDS, pick_setups, ros_row
 
 
 def _row(controller, seed, energy_j=2000.0, duration_s=80.0, budget_j=2500.0, route='RS'):

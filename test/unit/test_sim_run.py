@@ -1,12 +1,12 @@
-"""Run summaries (their RD by pecc_ros1.metrics), the sweep-CSV row and in-process profiling."""
+"""Run summaries (their RD by pecc_ros1.run_stats), the sweep-CSV row and in-process profiling."""
 import numpy as np
 import pytest
 
-from pecc_ros1 import sweep_log
-from pecc_ros1.metrics import weighted_percentile
+from pecc_ros1.profiling import sweep_log
+from pecc_ros1.run_stats import weighted_percentile
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.physics import AgrSim
-from pecc_ros1.sim.profiling import PAPER_F_HZ, PAPER_S_MPS, mean_by_pair, profile_grid, to_profile
+from pecc_ros1.profiling.reference import PAPER_F_HZ, PAPER_S_MPS, mean_by_pair, profile_grid, to_profile
 from pecc_ros1.sim.run import run_fixed_pair, summarize, sweep_row
 
 

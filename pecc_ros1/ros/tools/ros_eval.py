@@ -14,7 +14,7 @@ goal and collects the sim's ~last_task (ground truth) and pecc_node's ledger lin
 never come, or on which the sim drove another route or seed than the setup's, raises RuntimeError
 (pecc_evaluate then reports the ROS side as failed) rather than becoming a nan or a twin of another run.
 
-    python3 -m pecc_ros1.ros.ros_eval --routes RS --seeds 2 --setups 4 --out /tmp/ros_eval
+    python3 -m pecc_ros1.ros.tools.ros_eval --routes RS --seeds 2 --setups 4 --out /tmp/ros_eval
     (in the workspace environment: devel/setup.bash sourced; the process must not be a ROS node yet)
 
 From code: compare_through_ros(in_process_rows, count, profile_path, ...) -> (comparison, ros_rows).
@@ -33,7 +33,7 @@ import time
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from pecc_ros1.evaluation.ros_compare import compare_runs, comparison_markdown
-from pecc_ros1.ros.processes import free_port
+from pecc_ros1.ros.tools.processes import free_port
 
 NODE_NAME = 'pecc_ros_eval'
 SETUP_FIELDS = ('controller', 'mode', 'route', 'rd_des_m', 'budget_level', 'budget_j', 'seed')
@@ -161,7 +161,7 @@ class RosTaskDriver(object):
         from dynamic_reconfigure.client import Client
         from move_base_msgs.msg import MoveBaseAction
         from std_msgs.msg import String
-        from pecc_ros1.ros.demo_client import wait_until_metering
+        from pecc_ros1.ros.sim.demo_client import wait_until_metering
         from pecc_ros1.srv import SetBudget
         self._rospy = rospy
         self.graph = graph
@@ -195,7 +195,7 @@ class RosTaskDriver(object):
         # type: (Dict) -> Dict
         from actionlib_msgs.msg import GoalStatus
         from move_base_msgs.msg import MoveBaseGoal
-        from pecc_ros1.ros.demo_client import read_ledger_record, send_goal_and_wait
+        from pecc_ros1.ros.sim.demo_client import read_ledger_record, send_goal_and_wait
         from pecc_ros1.sim.routes import get_route
         rospy = self._rospy
         rospy.set_param('/sim_agr/seed', int(setup['seed']))

@@ -5,7 +5,7 @@
 
 The loop is ROS-free; a backend runs one route at one pair. A backend is any object with
     run_pair(f_hz, s_max_mps, run_index) -> dict   one run's record: the SweepLog columns (see
-                                                   pecc_ros1.sweep_log) except f_hz, s_max_mps and run,
+                                                   pecc_ros1.profiling.sweep_log) except f_hz, s_max_mps and run,
                                                    which the loop fills in; 'route' defaults to route_name
 and optionally
     route_name                         the route it drives (str; recorded in each row)
@@ -13,7 +13,7 @@ and optionally
     rail_names() -> list               the rails it meters (checked against an existing log's columns)
     close()                            restore what it changed; called once at the end, also on errors.
 run_pair raises BackendError when it cannot drive at all (a run that fails to reach its goal is a
-record with succeeded False, not an error). Backends: SimSweepBackend here (the simulated AGR, in process); pecc_ros1.ros.sweep_backend (a robot with
+record with succeeded False, not an error). Backends: SimSweepBackend here (the simulated AGR, in process); pecc_ros1.ros.tools.sweep_backend (a robot with
 move_base, or the simulated AGR's ROS node).
 
 The grid: F = the backend's available frequencies within [1.11, 2.27] GHz (the paper's range: below
@@ -32,9 +32,9 @@ import time
 import zlib
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from pecc_ros1.metrics import percentile, reaction_distance_m, weighted_percentile
+from pecc_ros1.run_stats import percentile, reaction_distance_m, weighted_percentile
 from pecc_ros1.progress import ProgressBar, format_seconds
-from pecc_ros1.sweep_log import SweepLog, SweepLogError, rail_column, run_key
+from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, rail_column, run_key
 
 LOGGER = logging.getLogger(__name__)
 
@@ -346,7 +346,7 @@ class RunRecorder(object):
     integrated by the core EnergyMeter over exactly [start_s, end_s]: each rail's last value before the
     start is taken as its value at the start, and its last value as its value at the end; samples and
     latencies after end_s are ignored, odometry only counts for the step that reaches the end pose.
-    Percentiles and RD come from pecc_ros1.metrics, as the simulator's, so robot and sim rows mean the same.
+    Percentiles and RD come from pecc_ros1.run_stats, as the simulator's, so robot and sim rows mean the same.
     """
 
     def __init__(self, rail_names, start_s, last_rail_power_w=None, stale_after_s=1.0):
@@ -450,7 +450,7 @@ class SimSweepBackend(object):
 
     def __init__(self, route_name=DEFAULT_SIM_ROUTE, base_seed=0, available_khz=None):
         # type: (str, int, Optional[Sequence[int]]) -> None
-        from pecc_ros1.hardware.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
+        from pecc_ros1.testing.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
         from pecc_ros1.sim import routes
         try:
             routes.get_route(route_name)
@@ -578,13 +578,13 @@ def _dry_run(args, log, plan, f_hz_list, s_list, stream):
 
 def main(argv=None):
     # type: (Optional[Sequence[str]]) -> int
-    """profile_sweep with the sim backend (the ros backend's main is pecc_ros1.ros.sweep_backend.main)."""
+    """profile_sweep with the sim backend (the ros backend's main is pecc_ros1.ros.tools.sweep_backend.main)."""
     logging.basicConfig(level=logging.WARNING, format='%(levelname)s %(name)s: %(message)s')
     logging.getLogger('pecc_ros1').setLevel(logging.INFO)
     args = build_parser(add_sim_arguments).parse_args(argv)
     if args.backend != 'sim':
         sys.stderr.write('profile_sweep: error: --backend %s runs through scripts/profile_sweep '
-                         '(pecc_ros1.ros.sweep_backend.main)\n' % args.backend)
+                         '(pecc_ros1.ros.tools.sweep_backend.main)\n' % args.backend)
         return 2
     try:
         backend = SimSweepBackend(args.route or DEFAULT_SIM_ROUTE, base_seed=args.seed)

@@ -33,7 +33,7 @@ import rospy
 from std_msgs.msg import Float64
 
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, InaError, open_rail_reader
-from pecc_ros1.ros.params import parse_rails as parse_rail_specs
+from pecc_ros1.param_checks import parse_rails as parse_rail_specs
 from pecc_ros1.ros.rosconsole import route_core_logging
 
 NODE_NAME = 'ina_publisher'

@@ -14,7 +14,7 @@ move_base drives the route's goals in order (actionlib, move_base_msgs/MoveBaseA
 (std_msgs/Float64 [W], as ina_publisher publishes them) through the core EnergyMeter, the e2e latency
 from /scan stamps to /cmd_vel arrivals through the core LatencyTracker (latency_monitor's
 ScanCommandLatency: the same pairing and clock-reset rules as that node), distance and speed from /odom;
-the record's percentiles and RD by pecc_ros1.metrics (profiling_sweep.RunRecorder). A goal that
+the record's percentiles and RD by pecc_ros1.run_stats (profiling_sweep.RunRecorder). A goal that
 move_base does not reach (aborted, rejected, or over --goal-timeout-s: cancelled) ends the run as failed;
 not getting back to the start pose, an actuator that cannot be set, or move_base missing stops the sweep
 (BackendError; the log keeps every finished run). At the end (also on Ctrl-C) the active goal is
@@ -38,12 +38,12 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
-from pecc_ros1 import profiling_sweep
-from pecc_ros1.profiling_sweep import BackendError, RouteGoals, RunRecorder, SweepError, load_route_goals
-from pecc_ros1.ros.frequency_actuator import FrequencyActuator, FrequencyBackendError, make_frequency_backend
-from pecc_ros1.ros.latency_monitor import ScanCommandLatency, speed_of
+from pecc_ros1.profiling import sweep as profiling_sweep
+from pecc_ros1.profiling.sweep import BackendError, RouteGoals, RunRecorder, SweepError, load_route_goals
+from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
+from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency, speed_of
 from pecc_ros1.ros.rosconsole import route_core_logging
-from pecc_ros1.ros.speed_actuator import SpeedActuator
+from pecc_ros1.actuators.speed import SpeedActuator
 
 NODE_NAME = 'profile_sweep'
 STATE_NAMES = dict((getattr(GoalStatus, name), name) for name in (

@@ -14,7 +14,7 @@ from typing import Dict, Optional
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError, CpuFreqPermissionError
 from pecc_ros1.hardware.nvpmodel import NvpModel, NvpModelError
-from pecc_ros1.ros.mailbox import LatestRequestWorker
+from pecc_ros1.actuators.worker import LatestRequestWorker
 
 LOG = logging.getLogger(__name__)
 

@@ -32,7 +32,7 @@ import threading
 import time
 from typing import Dict, List, Optional
 
-from pecc_ros1.ros.processes import free_port, stop_process
+from pecc_ros1.ros.tools.processes import free_port, stop_process
 
 MAX_BAG_BYTES = 3 * 1024 * 1024
 LEAD_IN_S = 3.0  # sim seconds recorded before the first goal, once every topic reaches the recorder

@@ -39,15 +39,15 @@ from pecc_ros1.models.table import TableError, profile_from_models
 from pecc_ros1.msg import PeccStatus
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile, ProfileError
-from pecc_ros1.ros.frequency_actuator import FrequencyActuator, FrequencyBackendError, make_frequency_backend
-from pecc_ros1.ros.goal_tracker import END, START, STATUS_NAMES, GoalTracker
-from pecc_ros1.ros.ledger_file import set_aside_cut_ledger_line
-from pecc_ros1.ros.params import (CPUFREQ_METHODS, FREQUENCY_BACKENDS, POSE_SOURCES, SOLVERS, TABLE_SPEED_PARAMS,
+from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
+from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
+from pecc_ros1.ledger_file import set_aside_cut_ledger_line
+from pecc_ros1.param_checks import (CPUFREQ_METHODS, FREQUENCY_BACKENDS, POSE_SOURCES, SOLVERS, TABLE_SPEED_PARAMS,
                                   ConfigError, check_choice, check_non_negative, check_positive,
                                   parse_nvpmodel_modes, parse_rails, parse_table_f_hz, settings_from_config)
-from pecc_ros1.ros.pose_source import DEFAULT_POSE_TIMEOUT_S, PoseSource
+from pecc_ros1.ros.robot.pose_source import DEFAULT_POSE_TIMEOUT_S, PoseSource
 from pecc_ros1.ros.rosconsole import route_core_logging
-from pecc_ros1.ros.speed_actuator import SpeedActuator
+from pecc_ros1.actuators.speed import SpeedActuator
 from pecc_ros1.srv import SetBudget, SetBudgetResponse
 
 NODE_NAME = 'pecc'

@@ -46,9 +46,9 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64, String
 from tf2_msgs.msg import TFMessage
 
-from pecc_ros1.hardware import fake_sysfs
-from pecc_ros1.ros.dwa_standin import DwaStandin
-from pecc_ros1.ros.ina_publisher import topic_name_for
+from pecc_ros1.testing import fake_sysfs
+from pecc_ros1.ros.sim.dwa_standin import DwaStandin
+from pecc_ros1.ros.robot.ina_publisher import topic_name_for
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.lidar import beam_angles_rad, scan_ranges_m

@@ -15,7 +15,7 @@ from typing import Optional, Tuple
 import rospy
 from move_base_msgs.msg import MoveBaseActionFeedback
 
-from pecc_ros1.ros.params import ConfigError
+from pecc_ros1.param_checks import ConfigError
 
 DEFAULT_POSE_TIMEOUT_S = 3.0
 

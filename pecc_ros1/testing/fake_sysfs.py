@@ -14,7 +14,7 @@ import stat
 import sys
 from typing import Dict, List, Optional, Sequence, Tuple
 
-from .cpufreq import cpu_root_of
+from pecc_ros1.hardware.cpufreq import cpu_root_of
 
 # Jetson AGX Xavier Carmel cpufreq table [kHz] (REFERENCE.md section 4): 29 steps of 76.8 MHz.
 XAVIER_CARMEL_FREQUENCIES_KHZ = tuple(115200 + 76800 * step for step in range(29))
@@ -193,7 +193,7 @@ _XAVIER_MODES = (  # (id, name, online cores, CPU max kHz or -1)
 def xavier_nvpmodel_conf(default_mode=2):
     # type: (int) -> str
     """The text of an AGX Xavier-like nvpmodel.conf (see _XAVIER_MODES)."""
-    lines = ['# Fake AGX Xavier nvpmodel.conf (pecc_ros1.hardware.fake_sysfs)', '',
+    lines = ['# Fake AGX Xavier nvpmodel.conf (pecc_ros1.testing.fake_sysfs)', '',
              '< PARAM TYPE=FILE NAME=CPU_ONLINE >']
     lines += ['CORE_%d /sys/devices/system/cpu/cpu%d/online' % (core, core) for core in range(8)]
     for cluster, first_cpu in enumerate((0, 2, 4, 6)):
@@ -224,7 +224,7 @@ def write_xavier_nvpmodel_conf(path, default_mode=2):
 # The fake nvpmodel is its own small program (it does not import pecc_ros1), so it cannot share a bug
 # with the parser it is used to test. State lives next to it: <script>.mode, .behaviour, .log.
 _FAKE_NVPMODEL = r'''#!{python}
-"""Fake nvpmodel written by pecc_ros1.hardware.fake_sysfs: supports -q, -m N (and -f CONF)."""
+"""Fake nvpmodel written by pecc_ros1.testing.fake_sysfs: supports -q, -m N (and -f CONF)."""
 import os, re, sys, time
 SCRIPT = os.path.abspath(__file__)
 CONF = {conf!r}

@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from pecc_ros1.sweep_log import rail_column
+from pecc_ros1.profiling.sweep_log import rail_column
 
 # The paper's profiling grid: Xavier frequencies 1113600..2265600 kHz (16 steps), s_max 0.4..2.4 m/s.
 PAPER_F_HZ = [1113600e3 + 76800e3 * k for k in range(16)]
@@ -47,7 +47,7 @@ def rd_m(f_hz, s_max_mps):
 def synthetic_runs(f_hz_list=None, s_list_mps=None, runs_per_pair=5, noise=0.02, seed=0,
                    rails=('VDD_IN', 'MOTORS'), failed_fraction=0.0):
     # type: (Optional[Sequence[float]], Optional[Sequence[float]], int, float, int, Sequence[str], float) -> List[Dict[str, Any]]
-    """Complete sweep-log records (pecc_ros1.sweep_log columns) for every pair x run."""
+    """Complete sweep-log records (pecc_ros1.profiling.sweep_log columns) for every pair x run."""
     random = np.random.RandomState(seed)
     records = []
     for f_hz in (PAPER_F_HZ if f_hz_list is None else f_hz_list):
