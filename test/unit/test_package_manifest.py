@@ -13,7 +13,7 @@ ROSDEP_KEY = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'matplotlib': 'p
               'smbus2': 'python3-smbus2-pip', 'rospkg': 'python3-rospkg', 'psutil': 'python3-psutil'}
 # Deliberately undeclared, each for a reason package.xml states (no rosdep key; never needed by the node).
 UNDECLARED = {'pulp', 'torch'}
-SOURCE_DIRS = ('pecc_ros1', 'scripts')
+SOURCE_DIRS = ('pecc_ros1', 'nodes', 'scripts')
 
 
 def declared_keys():
@@ -38,7 +38,7 @@ def python_sources():
         for directory, _, names in os.walk(os.path.join(ROOT, folder)):
             for name in names:
                 path = os.path.join(directory, name)
-                if name.endswith('.py') or (folder == 'scripts' and '.' not in name):
+                if name.endswith('.py') or (folder in ('nodes', 'scripts') and '.' not in name):
                     yield path
 
 
