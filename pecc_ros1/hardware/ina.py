@@ -5,8 +5,9 @@ Every reader has ``rail_names()``, ``read_rails() -> {rail name: W}`` (raises on
 
 * Ina3221Iio   JetPack 4, NVIDIA iio driver ina3221x: <root>/<dev>/iio:deviceK/ rail_name_N with
                in_powerN_input [mW] (else in_voltageN_input [mV] x in_currentN_input [mA]).
-* Ina3221Hwmon JetPack 5, mainline ina3221: <root>/<dev>/hwmon/hwmonK/ inN_label, inN_input [mV],
-               currN_input [mA]; no power file, so P = V x I.
+* Ina3221Hwmon JetPack 5/6, mainline ina3221: <root>/<dev>/hwmon/hwmonK/ inN_label, inN_input [mV],
+               currN_input [mA]; no power file, so P = V x I. in7 (sum of shunt voltages), labels
+               without a currN_input and NC (unconnected) labels are not rails.
 * Ina260Hwmon  mainline ina2xx hwmon, where the kernel has INA260 support: power1_input [uW]
                (else in1_input [mV] x curr1_input [mA]).
 * Ina260I2c    user-space SMBus: current 0x01 (signed, 1.25 mA/LSB), bus voltage 0x02 (1.25 mV/LSB),
@@ -22,6 +23,7 @@ I2C OSError) raises InaReadError naming the file or register; setup problems rai
 import glob
 import logging
 import os
+import re
 from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from . import _sysfs
@@ -31,6 +33,7 @@ LOG = logging.getLogger(__name__)
 INA3221_IIO_ROOT = '/sys/bus/i2c/drivers/ina3221x'
 INA3221_HWMON_ROOT = '/sys/bus/i2c/drivers/ina3221'
 INA2XX_HWMON_ROOT = '/sys/bus/i2c/drivers/ina2xx'
+INA3221_SUM_CHANNEL = 7   # hwmon in7_label/in7_input: the sum of the three shunt voltages
 # What the INA260 measures, not the chip's part number: the name pecc_node's rails YAML, the simulated
 # AGR (pecc_ros1.sim.compute.MOTOR_RAIL) and the profile's power all use for the motor supply.
 INA260_RAIL_NAME = 'MOTORS'
@@ -244,11 +247,29 @@ class Ina3221Hwmon(SysfsRailReader):
                     label = _sysfs.read_text(label_path)
                 except OSError as error:
                     raise InaDeviceError('%s: cannot read: %s' % (label_path, _sysfs.describe_os_error(error)))
+                skip = self._not_a_rail(hwmon, channel, label)
+                if skip:
+                    LOG.info('power rails: %s (%r) skipped: %s', label_path, label, skip)
+                    continue
                 found.append(SysfsRail(_unique_name(label, device, [r.name for r in found]),
                                        voltage_path=os.path.join(hwmon, 'in%d_input' % channel),
                                        current_path=os.path.join(hwmon, 'curr%d_input' % channel),
                                        vi_units_per_w=1e6))  # mV x mA
         super(Ina3221Hwmon, self).__init__(found, root, rails)
+
+    @staticmethod
+    def _not_a_rail(hwmon, channel, label):
+        # type: (str, int, str) -> str
+        """Why a labelled channel is no rail ('' if it is one): in7 is the sum of the shunt voltages [uV]
+        (Documentation/hwmon/ina3221.rst), a channel without currN_input has no current, and NVIDIA
+        labels unconnected channels NC (jetson_stats jtop/core/power.py skips the same three)."""
+        if channel == INA3221_SUM_CHANNEL:
+            return 'the sum of the shunt voltages, not a rail'
+        if not os.path.exists(os.path.join(hwmon, 'curr%d_input' % channel)):
+            return 'no curr%d_input' % channel
+        if 'NC' in re.split(r'[^A-Z0-9]+', label.upper()):
+            return 'not connected'
+        return ''
 
     @staticmethod
     def _enabled(hwmon, channel):

@@ -446,11 +446,30 @@ def _hwmon_dir(sysfs_root, driver_name, device):
     return os.path.join(driver, device, 'hwmon', 'hwmon%d' % index)
 
 
+# JetPack 5/6 boards' INA3221 channels (hwmon labels, in channel order per device). Source: NVIDIA Jetson
+# Linux Developer Guide, Platform Power and Performance (r35/r36), "Power monitoring" of each module:
+# Xavier NX and Orin NX/Nano have one INA3221 at 0x40 (VDD_IN = the module's input, VDD_CPU_GPU_CV,
+# VDD_SOC); the AGX Orin has two, 0x40 (VDD_GPU_SOC, VDD_CPU_CV, VIN_SYS_5V0) and 0x41 (NC,
+# VDDQ_VDD2_1V8AO, NC), and no VDD_IN. The powers are plausible, not measured.
+XAVIER_NX_RAILS_W = (('VDD_IN', 6.4), ('VDD_CPU_GPU_CV', 2.2), ('VDD_SOC', 1.3))
+ORIN_NX_RAILS_W = (('VDD_IN', 8.8), ('VDD_CPU_GPU_CV', 3.1), ('VDD_SOC', 2.0))
+ORIN_NX_INA3221_DEVICES = ('1-0040',)
+AGX_ORIN_RAILS_W = (('VDD_GPU_SOC', 4.8), ('VDD_CPU_CV', 2.6), ('VIN_SYS_5V0', 3.9),
+                    ('NC', 0.0), ('VDDQ_VDD2_1V8AO', 0.9), ('NC', 0.0))
+AGX_ORIN_INA3221_DEVICES = ('1-0040', '1-0041')
+HWMON_SHUNT_OHM = 0.005
+# in7_label as the mainline driver names the shunt-voltage sum (Documentation/hwmon/ina3221.rst: in7_input
+# "Sum of shunt voltage(uV) channels", in7_label its label; curr4_input the sum of the currents).
+HWMON_SUM_LABEL = 'sum of shunt voltages'
+
+
 def make_ina3221_hwmon_tree(sysfs_root, rails_w=XAVIER_RAILS_W, voltage_v=5.0, devices=XAVIER_INA3221_DEVICES):
     # type: (str, object, float, Sequence[str]) -> str
-    """JetPack 5 mainline ina3221 tree: <driver>/<dev>/hwmon/hwmonK/{inN_label, inN_input, currN_input}.
+    """JetPack 5/6 mainline ina3221 tree: <driver>/<dev>/hwmon/hwmonK/{inN_label, inN_input, currN_input}.
 
-    Channels are 1..3; in4..6_input (shunt voltages, no label) are written too, as the driver does.
+    Laid out as Documentation/hwmon/ina3221.rst lists it: channels 1..3 (inN_label, inN_enable, inN_input
+    [mV], currN_input [mA]), in4..6_input the shunt voltages [uV] (no label), in7_label/in7_input the sum
+    of the shunt voltages [uV] and curr4_input the sum of the currents [mA] (no curr7_input).
     Returns <driver> (sysfs_root/bus/i2c/drivers/ina3221).
     """
     for device, rails in _group_rails(_as_items(rails_w), devices):
@@ -460,6 +479,8 @@ def make_ina3221_hwmon_tree(sysfs_root, rails_w=XAVIER_RAILS_W, voltage_v=5.0, d
             _write(os.path.join(hwmon, 'in%d_label' % channel), name)
             _write(os.path.join(hwmon, 'in%d_enable' % channel), 1)
             _write_hwmon_channel(hwmon, channel, power_w, voltage_v)
+        _write(os.path.join(hwmon, 'in7_label'), HWMON_SUM_LABEL)
+        _write_hwmon_sums(hwmon)
     return os.path.join(sysfs_root, 'bus', 'i2c', 'drivers', 'ina3221')
 
 
@@ -468,7 +489,16 @@ def _write_hwmon_channel(hwmon, channel, power_w, voltage_v):
     current_a = power_w / voltage_v
     _write(os.path.join(hwmon, 'in%d_input' % channel), int(round(voltage_v * 1e3)))
     _write(os.path.join(hwmon, 'curr%d_input' % channel), int(round(current_a * 1e3)))
-    _write(os.path.join(hwmon, 'in%d_input' % (channel + 3)), int(round(current_a * 0.005 * 1e3)))  # 5 mOhm shunt
+    _write(os.path.join(hwmon, 'in%d_input' % (channel + 3)), int(round(current_a * HWMON_SHUNT_OHM * 1e6)))  # uV
+
+
+def _write_hwmon_sums(hwmon):
+    # type: (str) -> None
+    def number(name):
+        path = os.path.join(hwmon, name)
+        return int(_read(path)) if os.path.exists(path) else 0
+    _write(os.path.join(hwmon, 'in7_input'), sum(number('in%d_input' % channel) for channel in (4, 5, 6)))
+    _write(os.path.join(hwmon, 'curr4_input'), sum(number('curr%d_input' % channel) for channel in (1, 2, 3)))
 
 
 def set_ina3221_hwmon_rails(sysfs_root, rails_w, voltage_v=5.0):
@@ -481,6 +511,7 @@ def set_ina3221_hwmon_rails(sysfs_root, rails_w, voltage_v=5.0):
     for name, power_w in rails_w.items():
         hwmon, channel = labels[name]
         _write_hwmon_channel(hwmon, channel, power_w, voltage_v)
+        _write_hwmon_sums(hwmon)
 
 
 # ====================================================================== INA260, hwmon (ina2xx) and SMBus

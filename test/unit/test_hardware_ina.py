@@ -159,6 +159,54 @@ def test_hwmon_missing_current_file_is_a_read_error(sysfs):
         reader.read_rails()
 
 
+def test_hwmon_sum_channel_7_is_not_a_rail_and_every_read_cycle_succeeds(sysfs):
+    """JetPack 5/6: in7_label 'sum of shunt voltages' with in7_input [uV] and no curr7_input."""
+    driver = fs.make_ina3221_hwmon_tree(sysfs, rails_w=fs.ORIN_NX_RAILS_W, devices=fs.ORIN_NX_INA3221_DEVICES)
+    hwmon = os.path.join(driver, '1-0040', 'hwmon', 'hwmon0')
+    assert open(os.path.join(hwmon, 'in7_label')).read().strip() == fs.HWMON_SUM_LABEL
+    assert not os.path.exists(os.path.join(hwmon, 'curr7_input'))
+    reader = open_rail_reader(sysfs)
+    assert reader.rail_names() == ['VDD_IN', 'VDD_CPU_GPU_CV', 'VDD_SOC']
+    values, errors = reader.read_each()
+    assert errors == []
+    assert values == dict(fs.ORIN_NX_RAILS_W)
+
+
+def test_hwmon_nc_channels_are_skipped_on_the_agx_orin(sysfs):
+    driver = fs.make_ina3221_hwmon_tree(sysfs, rails_w=fs.AGX_ORIN_RAILS_W, devices=fs.AGX_ORIN_INA3221_DEVICES)
+    reader = Ina3221Hwmon(driver)
+    assert reader.rail_names() == ['VDD_GPU_SOC', 'VDD_CPU_CV', 'VIN_SYS_5V0', 'VDDQ_VDD2_1V8AO']
+    assert reader.read_each()[1] == []
+
+
+def test_hwmon_nc_is_a_word_of_the_label_not_any_two_letters(sysfs):
+    driver = fs.make_ina3221_hwmon_tree(sysfs, rails_w=[('VDD_ENC', 1.0), ('NC_2', 0.0), ('nc', 0.0)],
+                                        devices=['1-0040'])
+    assert Ina3221Hwmon(driver).rail_names() == ['VDD_ENC']
+
+
+def test_hwmon_a_label_without_its_current_file_is_not_a_rail(sysfs):
+    driver = fs.make_ina3221_hwmon_tree(sysfs, rails_w=fs.XAVIER_NX_RAILS_W, devices=['1-0040'])
+    os.remove(os.path.join(driver, '1-0040', 'hwmon', 'hwmon0', 'curr2_input'))
+    reader = Ina3221Hwmon(driver)
+    assert reader.rail_names() == ['VDD_IN', 'VDD_SOC']
+    assert reader.read_each()[1] == []
+
+
+def test_hwmon_shunt_and_sum_files_are_in_the_kernels_units(sysfs):
+    driver = fs.make_ina3221_hwmon_tree(sysfs, rails_w=[('A', 5.0), ('B', 2.5), ('C', 0.0)], voltage_v=5.0,
+                                        devices=['1-0040'])
+    hwmon = os.path.join(driver, '1-0040', 'hwmon', 'hwmon0')
+
+    def number(name):
+        return int(open(os.path.join(hwmon, name)).read())
+    assert number('in4_input') == 5000   # 1 A through 5 mOhm = 5000 uV
+    assert number('in7_input') == 7500
+    assert number('curr4_input') == 1500
+    fs.set_ina3221_hwmon_rails(sysfs, {'C': 5.0})
+    assert number('curr4_input') == 2500
+
+
 # ---------------------------------------------------------------------- INA260, hwmon
 def test_ina260_hwmon_reads_microwatts(sysfs):
     driver = fs.make_ina260_hwmon_tree(sysfs, power_w=7.25, voltage_v=14.5)
