@@ -26,7 +26,8 @@ TARGET_S = 15 * 60.0
 
 
 def verdict(wall_s):
-    return '%.1f s (%.1f min): %s the 15 min target' % (wall_s, wall_s / 60.0, 'meets' if wall_s < TARGET_S else 'misses')
+    return '%.1f s (%.1f min): %s the 15 min target' % (
+        wall_s, wall_s / 60.0, 'meets' if wall_s < TARGET_S else 'misses')
 
 
 def from_summary(path):

@@ -346,7 +346,8 @@ def report(result, args):
     print('%-16s %14.4f %14.1f' % ('pecc_node', result['pecc_cpu'], result['pecc_rss'] / MB))
     print('%-16s %14.4f %14.1f' % ('bare subscriber', result['bare_cpu'], result['bare_rss'] / MB))
     print('CPU ratio        %.3f   (target <= 1.3: %s)' % (cpu_ratio, 'met' if cpu_ratio <= 1.3 else 'MISSED'))
-    print('RSS over bare    %+.1f MB (target <= +30 MB: %s)' % (rss_extra_mb, 'met' if rss_extra_mb <= 30 else 'MISSED'))
+    print('RSS over bare    %+.1f MB (target <= +30 MB: %s)'
+          % (rss_extra_mb, 'met' if rss_extra_mb <= 30 else 'MISSED'))
     print('first decision   %.2f s after start (target <= 2 s: %s)'
           % (result['first_decision_s'], 'met' if result['first_decision_s'] <= 2.0 else 'MISSED'))
 

@@ -17,7 +17,8 @@ JSON_KEYS = ('f_hz', 's_max', 'power_w', 'rd_m', 'j_per_m', 'epsilon', 'rd_feasi
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog='pecc_solve', description='Choose the (f, s_max) pair for a per-metre energy budget.')
+    parser = argparse.ArgumentParser(prog='pecc_solve',
+                                     description='Choose the (f, s_max) pair for a per-metre energy budget.')
     parser.add_argument('--profile', required=True, help='lookup table CSV (f_hz,s_max,power_w,rd_m)')
     parser.add_argument('--rd-des', type=float, required=True, help='desired maximum reaction distance RD_des [m]')
     parser.add_argument('--ebpm', type=float, default=math.inf,

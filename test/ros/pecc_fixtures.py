@@ -280,7 +280,8 @@ class PosePublisher(object):
         if use_tf:
             import tf2_ros
             self._broadcaster = tf2_ros.TransformBroadcaster()
-        self._feedback = rospy.Publisher('/move_base/feedback', MoveBaseActionFeedback, queue_size=1) if feedback else None
+        self._feedback = (rospy.Publisher('/move_base/feedback', MoveBaseActionFeedback, queue_size=1)
+                          if feedback else None)
         self._repeater = Repeater(0.05, self._publish)
 
     def _publish(self):

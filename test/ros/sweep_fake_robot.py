@@ -117,7 +117,8 @@ class FakeRobot(object):
 def main():
     rospy.init_node('sweep_fake_robot')
     robot = FakeRobot(rospy.get_param('~sysfs_root'), rospy.get_param('~ns', '/fake_ina'),
-                      float(rospy.get_param('~base_latency_s', 0.04)), float(rospy.get_param('~abort_beyond_x_m', 50.0)))
+                      float(rospy.get_param('~base_latency_s', 0.04)),
+                      float(rospy.get_param('~abort_beyond_x_m', 50.0)))
     rospy.Timer(rospy.Duration(CONTROL_DT_S), robot.publish_state)
     threading.Thread(target=robot.planning_loop, daemon=True).start()
     rospy.loginfo('fake robot up: move_base, DWA stand-in, cpufreq tree at %s' % robot.cpu_root)

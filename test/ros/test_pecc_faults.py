@@ -96,10 +96,12 @@ class TestSensorFaults(unittest.TestCase):
     def test_1_no_pose_and_no_plan_hold_then_empty_plan_is_ignored(self):
         self.move_base.send_goal('p1', plan=False)
         fx.wait_for(lambda: self.observer.status and self.observer.status.task_id == 'p1', 5.0, 'task p1')
-        self.wait_diagnostic('Plan and pose', lambda level, message, values: level == 1 and 'no plan and no pose' in message,
+        self.wait_diagnostic('Plan and pose',
+                             lambda level, message, values: level == 1 and 'no plan and no pose' in message,
                              'a warning: no plan and no pose')
         self.move_base.publish_plan(fx.straight_plan(10.0))
-        self.wait_diagnostic('Plan and pose', lambda level, message, values: level == 1 and message.startswith('no pose'),
+        self.wait_diagnostic('Plan and pose',
+                             lambda level, message, values: level == 1 and message.startswith('no pose'),
                              'a warning: no pose')
         time.sleep(1.0)
         self.assertEqual(self.decisions_for('p1'), [], 'no decision without a pose')

@@ -91,7 +91,8 @@ class TestRdGuard(unittest.TestCase):
         self.assertAlmostEqual(status.speed_limit_mps, 0.45)
         self.assertAlmostEqual(status.s_max_mps, CEILING_MPS, places=6, msg='the decision stays PECC\'s')
         fx.wait_for(lambda: speed_diagnostic(self.observer)[0] == 1
-                    and 'RD guard engaged' in speed_diagnostic(self.observer)[1], 5.0, 'a WARN diagnostic for the guard')
+                    and 'RD guard engaged' in speed_diagnostic(self.observer)[1],
+                    5.0, 'a WARN diagnostic for the guard')
         # Tightened while engaged: applied at once, but no second 'engaged' log.
         self.limit_pub.publish(Float64(0.3))
         fx.wait_for(lambda: fx.close(dwa_cap(self.observer), 0.3), 3.0, 'DWA capped at 0.3 m/s')

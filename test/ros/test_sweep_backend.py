@@ -114,7 +114,8 @@ class TestSweepBackend(unittest.TestCase):
             self.assertGreater(run['avg_speed_mps'], 0.6 * run['s_max_mps'], where)
             self.assertLessEqual(run['avg_speed_mps'], run['s_max_mps'] * 1.02, where)
             # the motors draw 5 W per m/s while moving: their mean is 5 x the average speed
-            self.assertAlmostEqual(run['power_motors_w'], 5.0 * run['avg_speed_mps'], delta=0.15 * run['power_motors_w'])
+            self.assertAlmostEqual(run['power_motors_w'], 5.0 * run['avg_speed_mps'],
+                                   delta=0.15 * run['power_motors_w'])
             self.assertAlmostEqual(run['energy_j'], run['power_w'] * run['duration_s'], places=6)
             self.assertAlmostEqual(run['power_w'], run['power_cpu_w'] + run['power_motors_w'], places=6)
         by_pair = dict(((r['f_hz'], r['s_max_mps']), r) for r in runs)

@@ -2,7 +2,8 @@
 
 Route 'A' (40 m) or 'B' (60 m) along x. The robot drives at its cap, except in a slow zone (0.5 m/s);
 seed % 3 decides a detour of 0, 4 or 8 m, announced by a replan 5 m before it. Power: CPU 2 + 3 f^2
-(f in GHz), MOTORS 5 + 8 v^2 (so J/m is least near 1.1 m/s: a real time/energy trade-off). Readings carry 1 % noise from a stream seeded by (route, seed).
+(f in GHz), MOTORS 5 + 8 v^2 (so J/m is least near 1.1 m/s: a real time/energy trade-off). Readings carry 1 % noise
+from a stream seeded by (route, seed).
 """
 import math
 import random

@@ -94,7 +94,8 @@ def test_the_oracle_is_simulated_once_per_route_rd_and_seed():
     spec = grid.GridSpec(**TINY)
     grid.run_grid(spec, fake_profile(), backend=backend, jobs=1)
     # The counter lives in this process with jobs 1: every budget shares the same candidate runs.
-    assert backend.pair_runs == len(spec.routes) * len(spec.rd_des_m) * spec.seeds * len(candidate_pairs(fake_profile(), 0.31))
+    candidates = len(candidate_pairs(fake_profile(), 0.31))
+    assert backend.pair_runs == len(spec.routes) * len(spec.rd_des_m) * spec.seeds * candidates
 
 
 def test_results_are_reproducible_per_seed_and_with_two_jobs(tiny_result):

@@ -65,7 +65,8 @@ def test_summarize_keeps_the_controller_order():
 
 def test_setup_table_means_and_oracle_from_feasible_seeds():
     rows = [row('EE', duration_s=100.0, seed=0, ratio=1.25), row('EE', duration_s=90.0, seed=1, feasible=False),
-            row('PECC-cal', duration_s=80.0, seed=0, ratio=1.0), row('PECC-cal', duration_s=85.0, seed=1, feasible=False)]
+            row('PECC-cal', duration_s=80.0, seed=0, ratio=1.0),
+            row('PECC-cal', duration_s=85.0, seed=1, feasible=False)]
     table = metrics.setup_table(rows)
     cell = table[('PT', 'low', 0.5)]
     assert cell['EE']['duration_s'] == pytest.approx(95.0)

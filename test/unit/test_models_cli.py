@@ -50,7 +50,8 @@ def test_end_to_end_writes_a_profile_that_profile_loads(trained_dir, capsys):
     assert sorted(profile.extra) == ['avg_speed_mps']
     provenance = '\n'.join(profile.comments)
     sha256 = hashlib.sha256(open(sweep, 'rb').read()).hexdigest()
-    assert profile.comments[1] == 'runs: %s (sha256 %s): 24 runs, 24 succeeded, 12 pairs' % (os.path.abspath(sweep), sha256)
+    assert profile.comments[1] == 'runs: %s (sha256 %s): 24 runs, 24 succeeded, 12 pairs' % (
+        os.path.abspath(sweep), sha256)
     assert profile.comments[2] == 'grid: 3 frequencies 1113600000..2265600000 Hz x 11 speeds 0.4..2.4 m/s'
     assert 'power_w: pecc_ros1.models.mlp.MlpModel' in provenance and 'validation' in provenance
     assert 'MAPE' in provenance
@@ -83,7 +84,8 @@ def test_models_table_rebuilds_the_same_table_from_the_saved_models(trained_dir,
     assert models_table_main(['--models-dir', out_dir, '--out', rebuilt, '--s-step', '0.2']) == 0
     trained_lines = open(os.path.join(out_dir, 'profile.csv')).read().splitlines()
     rebuilt_lines = open(rebuilt).read().splitlines()
-    built_by = [i for i, line in enumerate(trained_lines) if line.startswith('# table: built by pecc_ros1 train_models')]
+    built_by = [i for i, line in enumerate(trained_lines)
+                if line.startswith('# table: built by pecc_ros1 train_models')]
     assert len(built_by) == 1 and len(trained_lines) == len(rebuilt_lines)
     assert rebuilt_lines[built_by[0]].startswith('# table: built by pecc_ros1 models_table on ')
     del trained_lines[built_by[0]], rebuilt_lines[built_by[0]]
