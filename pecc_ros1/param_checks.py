@@ -8,6 +8,7 @@ import math
 from collections.abc import Mapping as MappingType
 from typing import Dict, List, Mapping, Optional, Sequence
 
+from pecc_ros1.hardware import rail_sets
 from pecc_ros1.models import table
 from pecc_ros1.policy import MODES, Settings
 
@@ -79,6 +80,10 @@ def parse_rails(value, param='~rails'):
     duplicates = sorted(set(name for name in names if names.count(name) > 1))
     if duplicates:
         raise ConfigError('%s: rail names must be unique, repeated: %s' % (param, ', '.join(duplicates)))
+    try:
+        rail_sets.check_rail_set(names, param)   # VDD_IN beside its own sub-rails would count them twice
+    except rail_sets.RailSetError as error:
+        raise ConfigError(str(error))
     return rails
 
 

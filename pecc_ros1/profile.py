@@ -10,7 +10,11 @@ is a finite number (e.g. avg_speed_mps) is kept in Profile.extra; any other (a n
 and named in Profile.ignored_columns, except the numeric columns the code uses (NUMERIC_EXTRA_COLUMNS),
 whose every cell must be a number. Lines starting with '#' before the header are comments (provenance).
 
-Loading validates the table and raises ProfileError naming the file, the row and the field.
+Loading validates the table and raises ProfileError as ``FILE:LINE: field: what`` (FILE: what where no
+line applies). Each field must lie in a plausible range (PLAUSIBLE_RANGES: f 10 MHz-10 GHz, s_max
+0.01-10 m/s, power 0-2 kW, RD 0-100 m), wide enough for any CPU and ground robot, narrow enough to catch
+a unit slip (sysfs speaks kHz and mW): a value that looks like kHz, MHz, GHz or mW says so. The file
+must be UTF-8 text (a leading BOM is accepted) of at most MAX_PROFILE_BYTES.
 """
 import csv
 import io
@@ -24,8 +28,15 @@ REQUIRED_COLUMNS = ('f_hz', 's_max', 'power_w', 'rd_m')
 NUMERIC_EXTRA_COLUMNS = ('avg_speed_mps', 'latency_mean_s')
 
 
+# Plausible (low, high) per field; low is exclusive for f_hz, s_max and power_w, inclusive for rd_m.
+PLAUSIBLE_RANGES = {'f_hz': (1e7, 1e10), 's_max': (0.01, 10.0), 'power_w': (0.0, 2000.0), 'rd_m': (0.0, 100.0)}
+UNITS = {'f_hz': 'Hz', 's_max': 'm/s', 'power_w': 'W', 'rd_m': 'm'}
+# A 16 x 51 table is ~40 kB; 16 MiB is ~300 000 pairs, far more than a decision can sweep at each tick.
+MAX_PROFILE_BYTES = 16 * 1024 * 1024
+
+
 class ProfileError(ValueError):
-    """A profile that cannot be used; the message names the file, the row and the field."""
+    """A profile that cannot be used; the message is FILE:LINE: field: what (FILE: what without a line)."""
 
 
 class Profile(object):
@@ -67,16 +78,16 @@ class Profile(object):
             raise ProfileError('%s: the profile needs at least one frequency and one speed' % self.source)
         for name, axis in (('f_hz', self.f_hz), ('s_max', self.s_max_mps)):
             if not np.all(np.isfinite(axis)) or np.any(axis <= 0):
-                raise ProfileError('%s: field %s must be finite and positive' % (self.source, name))
+                raise ProfileError('%s: %s: must be finite and positive' % (self.source, name))
             if np.any(np.diff(axis) <= 0):
-                raise ProfileError('%s: field %s must be strictly increasing' % (self.source, name))
+                raise ProfileError('%s: %s: must be strictly increasing' % (self.source, name))
         for name, table in [('power_w', self.power_w), ('rd_m', self.rd_m)] + sorted(self.extra.items()):
             if table.shape != shape:
-                raise ProfileError('%s: field %s has shape %s, the grid is %s' % (self.source, name, table.shape, shape))
+                raise ProfileError('%s: %s: has shape %s, the grid is %s' % (self.source, name, table.shape, shape))
         if not np.all(np.isfinite(self.power_w)) or np.any(self.power_w <= 0):
-            raise ProfileError('%s: field power_w must be finite and positive' % self.source)
+            raise ProfileError('%s: power_w: must be finite and positive' % self.source)
         if not np.all(np.isfinite(self.rd_m)) or np.any(self.rd_m < 0):
-            raise ProfileError('%s: field rd_m must be finite and non-negative' % self.source)
+            raise ProfileError('%s: rd_m: must be finite and non-negative' % self.source)
 
     # ------------------------------------------------------------------ lookups
     @property
@@ -127,38 +138,25 @@ class Profile(object):
     @classmethod
     def from_csv(cls, path):
         # type: (str) -> Profile
-        try:
-            with io.open(path, 'r', encoding='utf-8') as stream:
-                text = stream.read()
-        except (IOError, OSError) as error:
-            raise ProfileError('%s: cannot read the profile: %s' % (path, error))
-        return cls.from_csv_text(text, source=path)
+        return cls.from_csv_text(read_text(path, MAX_PROFILE_BYTES, 'profile', ProfileError), source=path)
 
     @classmethod
     def from_csv_text(cls, text, source='<text>'):
         # type: (str, str) -> Profile
+        if text.startswith(u'\ufeff'):
+            text = text[1:]  # a UTF-8 BOM (spreadsheet exports)
+        if u'\x00' in text:
+            raise ProfileError('%s: a binary file, not a profile CSV (it holds NUL bytes)' % source)
         lines = text.splitlines()
         comments = []
         while lines and lines[0].lstrip().startswith('#'):
             comments.append(lines.pop(0).lstrip()[1:].strip())
         # Row numbers in messages are the file's line numbers (1-based), so a user can jump to them.
         first_line = len(comments) + 1
-        reader = csv.reader(lines)
         try:
-            header = [name.strip() for name in next(reader)]
-        except StopIteration:
-            raise ProfileError('%s: empty profile, expected the header %s' % (source, ','.join(REQUIRED_COLUMNS)))
-        missing = [name for name in REQUIRED_COLUMNS if name not in header]
-        if missing:
-            raise ProfileError('%s: line %d: the header lacks the field(s) %s' % (source, first_line, ', '.join(missing)))
-        if len(set(header)) != len(header):
-            raise ProfileError('%s: line %d: the header repeats a field' % (source, first_line))
-        records = []  # type: List[Tuple[int, List[str]]]
-        for offset, record in enumerate(reader, start=1):
-            if record and any(cell.strip() for cell in record):
-                records.append((first_line + offset, record))
-        if not records:
-            raise ProfileError('%s: the profile has a header but no rows' % source)
+            header, records = _split_records(lines, source, first_line)
+        except csv.Error as error:  # e.g. a quote left open
+            raise ProfileError('%s: not a CSV table: %s' % (source, error))
         ignored = _text_columns(header, records)
         numeric_header = [name for name in header if name not in ignored]
         rows = {}  # type: Dict[Tuple[float, float], Dict[str, float]]
@@ -166,7 +164,8 @@ class Profile(object):
             values = _parse_record(record, header, numeric_header, source, line)
             key = (values['f_hz'], values['s_max'])
             if key in rows:
-                raise ProfileError('%s: line %d: duplicate pair f_hz=%g, s_max=%g' % (source, line, key[0], key[1]))
+                raise ProfileError('%s:%d: f_hz, s_max: duplicate pair f_hz=%g, s_max=%g'
+                                   % (source, line, key[0], key[1]))
             rows[key] = values
         profile = cls._from_rows(rows, numeric_header, source, comments)
         profile.ignored_columns = ignored
@@ -205,6 +204,72 @@ class Profile(object):
             stream.write(self.to_csv_text())
 
 
+def read_text(path, max_bytes, what, error_type):
+    # type: (str, int, str, type) -> str
+    """The UTF-8 text of the regular file path (at most max_bytes); error_type naming the file otherwise."""
+    try:
+        with io.open(path, 'rb') as stream:
+            data = stream.read(max_bytes + 1)
+    except (IOError, OSError) as error:
+        raise error_type('%s: cannot read the %s: %s' % (path, what, error.strerror or error))
+    if len(data) > max_bytes:
+        raise error_type('%s: larger than %d bytes: not a %s' % (path, max_bytes, what))
+    try:
+        return data.decode('utf-8')
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b'\n') + 1
+        raise error_type('%s:%d: not UTF-8 text (byte 0x%02x at offset %d): not a %s'
+                         % (path, line, data[error.start], error.start, what))
+
+
+def _split_records(lines, source, first_line):
+    # type: (List[str], str, int) -> Tuple[List[str], List[Tuple[int, List[str]]]]
+    """The header and the non-blank records with their line numbers; ProfileError for a bad header."""
+    reader = csv.reader(lines)
+    try:
+        header = [name.strip() for name in next(reader)]
+    except StopIteration:
+        raise ProfileError('%s: empty profile, expected the header %s' % (source, ','.join(REQUIRED_COLUMNS)))
+    missing = [name for name in REQUIRED_COLUMNS if name not in header]
+    if missing:
+        raise ProfileError('%s:%d: header: lacks the field(s) %s' % (source, first_line, ', '.join(missing)))
+    repeated = sorted({name for name in header if header.count(name) > 1})
+    if repeated:
+        raise ProfileError('%s:%d: %s: the header repeats this column' % (source, first_line, ', '.join(repeated)))
+    records = []  # type: List[Tuple[int, List[str]]]
+    for offset, record in enumerate(reader, start=1):
+        if record and any(cell.strip() for cell in record):
+            records.append((first_line + offset, record))
+    if not records:
+        raise ProfileError('%s: the profile has a header but no rows' % source)
+    return header, records
+
+
+def _unit_hint(name, value):
+    # type: (str, float) -> str
+    """A guess at the unit slip behind an implausible value, or ''."""
+    low, high = PLAUSIBLE_RANGES[name]
+    if name == 'f_hz':
+        for factor, unit in ((1e3, 'kHz (sysfs cpufreq\'s unit)'), (1e6, 'MHz'), (1e9, 'GHz')):
+            if low < value * factor <= high:
+                return '; it looks like %s: %s Hz is %g GHz' % (unit, _format_number(value * factor),
+                                                                value * factor / 1e9)
+    if name == 'power_w' and low < value / 1e3 <= high:
+        return '; it looks like mW (the INA sysfs unit): %g W' % (value / 1e3)
+    return ''
+
+
+def _check_range(name, value, source, line):
+    # type: (str, float, str, int) -> None
+    low, high = PLAUSIBLE_RANGES[name]
+    inclusive_low = name == 'rd_m'
+    if (value >= low if inclusive_low else value > low) and value <= high:
+        return
+    unit = UNITS[name]
+    raise ProfileError('%s:%d: %s: %g %s is outside the plausible range %s%g, %g] %s%s' % (
+        source, line, name, value, unit, '[' if inclusive_low else '(', low, high, unit, _unit_hint(name, value)))
+
+
 def _is_finite_number(cell):
     # type: (str) -> bool
     try:
@@ -230,7 +295,7 @@ def _text_columns(header, records):
 
 def _parse_record(record, header, numeric_header, source, line):
     if len(record) != len(header):
-        raise ProfileError('%s: line %d: %d fields, the header has %d' % (source, line, len(record), len(header)))
+        raise ProfileError('%s:%d: fields: %d fields, the header has %d' % (source, line, len(record), len(header)))
     values = {}
     for name, cell in zip(header, record):
         if name not in numeric_header:
@@ -238,15 +303,12 @@ def _parse_record(record, header, numeric_header, source, line):
         try:
             value = float(cell)
         except ValueError:
-            raise ProfileError('%s: line %d: field %s: %r is not a number' % (source, line, name, cell.strip()))
+            raise ProfileError('%s:%d: %s: %r is not a number' % (source, line, name, cell.strip()))
         if not math.isfinite(value):
-            raise ProfileError('%s: line %d: field %s: %s is not finite' % (source, line, name, cell.strip()))
+            raise ProfileError('%s:%d: %s: %s is not finite' % (source, line, name, cell.strip()))
         values[name] = value
-    for name in ('f_hz', 's_max', 'power_w'):
-        if values[name] <= 0:
-            raise ProfileError('%s: line %d: field %s must be positive, got %g' % (source, line, name, values[name]))
-    if values['rd_m'] < 0:
-        raise ProfileError('%s: line %d: field rd_m must not be negative, got %g' % (source, line, values['rd_m']))
+    for name in REQUIRED_COLUMNS:
+        _check_range(name, values[name], source, line)
     return values
 
 

@@ -43,7 +43,7 @@ def test_bad_profile_exits_2_with_the_validation_message(tmp_path):
     result = subprocess.run([sys.executable, script, '--profile', str(bad), '--rd-des', '0.5', '--ebpm', '10'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True, env=env)
     assert result.returncode == 2
-    assert str(bad) in result.stderr and 'power_w' in result.stderr and 'line 2' in result.stderr
+    assert str(bad) in result.stderr and '%s:2: power_w: ' % bad in result.stderr
 
 
 def test_nan_argument_exits_2(capsys):
