@@ -20,6 +20,11 @@ Edge cases, chosen so that a control loop never has to handle an exception:
   choice leans to the least-energy pairs; budget_feasible is False.
 - E_bpm = +inf (nothing left to drive, or no budget constraint): the fastest RD-feasible pair.
 - NaN inputs are a programming error and raise ValueError (callers validate their state first).
+- omega outside [0, OMEGA_MAX] raises ValueError. OMEGA_MAX = 1000 per J/m is the range pecc_node's
+  dynamic_reconfigure accepts (cfg/PECC.cfg), so pecc_solve answers what the node would. It is no loss:
+  the time terms span at most 2, so at omega = 1000 a reserve of 2 mJ/m already outweighs them and a
+  larger omega picks the same pair; while omega = inf gives inf x 0 = NaN objectives and omega near
+  1e308 overflows them and CBC's coefficient range (CBC then calls the model infeasible).
 """
 import math
 from typing import Optional
@@ -34,6 +39,7 @@ POLICY_EE = 'ee'
 POLICY_FIXED = 'fixed'
 SOLVER_EXACT = 'exact'
 SOLVER_MILP = 'milp'
+OMEGA_MAX = 1000.0  # per J/m: cfg/PECC.cfg's range for omega; see the module docstring
 
 
 class Decision(object):
@@ -86,8 +92,14 @@ class Decision(object):
 def _check_inputs(rd_des_m, budget_j_per_m, omega):
     if math.isnan(rd_des_m) or math.isnan(budget_j_per_m) or math.isnan(omega):
         raise ValueError('rd_des_m, budget_j_per_m and omega must not be NaN')
-    if omega < 0:
-        raise ValueError('omega must be >= 0, got %g' % omega)
+    check_omega(omega)
+
+
+def check_omega(omega):
+    # type: (float) -> None
+    """ValueError unless 0 <= omega <= OMEGA_MAX (see the module docstring for the bound)."""
+    if not 0.0 <= omega <= OMEGA_MAX:
+        raise ValueError('omega must be within [0, %g] (per J/m), got %g' % (OMEGA_MAX, omega))
 
 
 def time_terms(profile):

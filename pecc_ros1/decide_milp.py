@@ -23,6 +23,8 @@ def solve_milp(profile, rd_des_m, budget_j_per_m, omega, j_per_m):
     """CBC's optimal pair (its flat index in the profile), objective value and epsilon [J/m].
 
     Raises RuntimeError when CBC does not prove optimality (no RD-feasible pair: the model is infeasible).
+    omega must be within decide.OMEGA_MAX (choose_pecc checks it): near 1e308 the objective's coefficients
+    overflow CBC's range and it calls the model infeasible; inf is refused by PuLP.
     """
     import pulp
 

@@ -10,7 +10,7 @@ import json
 import math
 import sys
 
-from pecc_ros1.decide import SOLVER_EXACT, SOLVER_MILP, choose_ee, choose_pecc
+from pecc_ros1.decide import OMEGA_MAX, SOLVER_EXACT, SOLVER_MILP, choose_ee, choose_pecc
 from pecc_ros1.profile import Profile, ProfileError
 
 JSON_KEYS = ('f_hz', 's_max', 'power_w', 'rd_m', 'j_per_m', 'epsilon', 'rd_feasible')
@@ -23,7 +23,8 @@ def build_parser():
     parser.add_argument('--rd-des', type=float, required=True, help='desired maximum reaction distance RD_des [m]')
     parser.add_argument('--ebpm', type=float, default=math.inf,
                         help='per-metre energy budget E_bpm [J/m] (PECC only; default: unconstrained)')
-    parser.add_argument('--omega', type=float, default=1.0, help='penalty weight on epsilon (paper Eq. 1)')
+    parser.add_argument('--omega', type=float, default=1.0,
+                        help='penalty weight on epsilon (paper Eq. 1), per J/m, within [0, %g]' % OMEGA_MAX)
     parser.add_argument('--policy', choices=('pecc', 'ee'), default='pecc')
     parser.add_argument('--solver', choices=(SOLVER_EXACT, SOLVER_MILP), default=SOLVER_EXACT)
     parser.add_argument('--json', action='store_true', help='print one JSON object')
@@ -36,15 +37,28 @@ def decision_json(decision):
             'rd_feasible': decision.rd_feasible}
 
 
+def argument_error(args):
+    # type: (argparse.Namespace) -> str
+    """What is wrong with the numeric flags, or ''."""
+    for flag, value in (('--rd-des', args.rd_des), ('--ebpm', args.ebpm), ('--omega', args.omega)):
+        if math.isnan(value):
+            return '%s: not a number' % flag
+    if not 0.0 <= args.omega <= OMEGA_MAX:
+        return ('--omega: %g is outside [0, %g] per J/m (pecc_node\'s range: above it the time terms no '
+                'longer count and the objective overflows)' % (args.omega, OMEGA_MAX))
+    return ''
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    if math.isnan(args.rd_des) or math.isnan(args.ebpm) or math.isnan(args.omega) or args.omega < 0:
-        sys.stderr.write('pecc_solve: --rd-des, --ebpm and --omega must be numbers, --omega >= 0\n')
+    problem = argument_error(args)
+    if problem:
+        sys.stderr.write('pecc_solve: error: %s\n' % problem)
         return 2
     try:
         profile = Profile.from_csv(args.profile)
     except ProfileError as error:
-        sys.stderr.write('pecc_solve: %s\n' % error)
+        sys.stderr.write('pecc_solve: error: %s\n' % error)
         return 2
     if args.policy == 'ee':
         decision = choose_ee(profile, args.rd_des)
