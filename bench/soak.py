@@ -19,7 +19,6 @@ pecc_node's metered energy against the simulator's ground truth per task.
 The rostest test/ros/pecc_soak.test runs the same driver (SoakDriver) for 5 minutes of sim time.
 """
 import argparse
-import json
 import math
 import os
 import shutil

@@ -1,6 +1,5 @@
 """The hindsight oracle: RD-feasible Pareto candidates and the fastest run within budget."""
 import numpy as np
-import pytest
 
 from pecc_ros1.evaluation.backend import PairRun
 from pecc_ros1.evaluation.oracle import (candidate_pairs, oracle_choice, pareto_indices, predicted_energy_per_m,
