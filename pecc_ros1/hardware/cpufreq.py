@@ -14,9 +14,14 @@ Two ways to pin a frequency f (both need root or a udev/group rule):
   depends on the direction of the change.
 
 The Jetson AGX Xavier has 4 policies (policy0, 2, 4, 6) for 8 Carmel cores: every policy is written.
-A policy whose CPUs are all offline (nvpmodel's 2- and 4-core modes) is skipped: the kernel answers
-EBUSY on its files and its limits do not matter while it is down.
+A policy whose CPUs are all offline (nvpmodel's 2- and 4-core modes) is inactive and skipped: its limits
+do not matter while it is down. Kernel 4.9 leaves its affected_cpus empty; newer kernels answer EBUSY to
+every file of an inactive policy (drivers/cpufreq/cpufreq.c show()/store()). So a policy is inactive
+when related_cpus answers EBUSY, when none of its related_cpus is online (<root>/cpuN/online; a CPU
+without that file, such as cpu0, cannot go offline), or when affected_cpus is empty; and EBUSY from a
+policy whose CPUs turn out offline is the policy going down, not a failed write.
 """
+import errno
 import glob
 import logging
 import math
@@ -34,7 +39,10 @@ UNSUPPORTED_SETSPEED = '<unsupported>'  # what scaling_setspeed shows under othe
 
 
 class CpuFreqError(Exception):
-    """A cpufreq file that cannot be read or written as needed; the message names the file."""
+    """A cpufreq file that cannot be read or written as needed; the message names the file. errno: the
+    OSError's number when there was one."""
+
+    errno = None  # type: Optional[int]
 
 
 class CpuFreqPermissionError(CpuFreqError):
@@ -170,7 +178,9 @@ class CpuFreq(object):
         # type: (str, str, BaseException) -> CpuFreqError
         cls = CpuFreqPermissionError if _sysfs.is_permission_error(error) else CpuFreqError
         reason = _sysfs.describe_os_error(error) if isinstance(error, OSError) else str(error)
-        return cls('%s: cannot %s it: %s' % (path, action, reason))
+        result = cls('%s: cannot %s it: %s' % (path, action, reason))
+        result.errno = error.errno if isinstance(error, OSError) else None
+        return result
 
     def _read_khz(self, path):
         # type: (str) -> int
@@ -186,19 +196,68 @@ class CpuFreq(object):
                 self._read_khz(self._path(policy_dir, 'scaling_max_freq')))
 
     # ------------------------------------------------------------------ policies and tables
+    def cpu_online(self, cpu):
+        # type: (int) -> bool
+        """<root>/cpuN/online is 1 (a CPU without the file cannot be taken offline: online)."""
+        path = os.path.join(self.root, 'cpu%d' % cpu, 'online')
+        if not os.path.exists(path):
+            return True
+        return self._read(path) != '0'
+
+    def online_cpus(self):
+        # type: () -> List[int]
+        """The CPUs under root (cpuN/) that are online, ascending."""
+        cpus = [_trailing_number(path) for path in glob.glob(os.path.join(self.root, 'cpu[0-9]*'))
+                if os.path.isdir(path)]
+        return sorted(cpu for cpu in cpus if cpu >= 0 and self.cpu_online(cpu))
+
+    def _cpu_list(self, policy_dir, name):
+        # type: (str, str) -> Optional[List[int]]
+        """The CPUs a policy file lists; None without the file; CpuFreqError (errno EBUSY) if inactive."""
+        path = self._path(policy_dir, name)
+        if not os.path.exists(path):
+            return None
+        text = self._read(path)
+        try:
+            return [int(word) for word in text.split()]
+        except ValueError:
+            raise CpuFreqError('%s: expected CPU numbers, read %r' % (path, text))
+
+    def policy_active(self, policy_dir):
+        # type: (str) -> bool
+        """False when the policy is inactive: related_cpus answers EBUSY, none of its CPUs is online, or
+        affected_cpus is empty (kernel 4.9)."""
+        try:
+            related = self._cpu_list(policy_dir, 'related_cpus')
+            affected = self._cpu_list(policy_dir, 'affected_cpus')
+        except CpuFreqError as error:
+            if error.errno == errno.EBUSY:
+                return False
+            raise
+        if related is not None and not any(self.cpu_online(cpu) for cpu in related):
+            return False
+        return affected is None or bool(affected)
+
     def active_policy_dirs(self):
         # type: () -> List[str]
-        """Policies with at least one online CPU (affected_cpus non-empty; assumed active without the file)."""
+        """Policies with at least one online CPU (see policy_active)."""
         active = []
         for policy_dir in self.policy_dirs:
-            affected = self._path(policy_dir, 'affected_cpus')
-            if os.path.exists(affected) and not self._read(affected):
+            if not self.policy_active(policy_dir):
                 LOG.debug('%s: all CPUs offline, skipped', policy_dir)
                 continue
             active.append(policy_dir)
         if not active:
             raise CpuFreqError('%s: every cpufreq policy has all its CPUs offline' % self.root)
         return active
+
+    def _went_offline(self, policy_dir, error):
+        # type: (str, CpuFreqError) -> bool
+        """An EBUSY from a policy that is inactive now: it went down, which is no failed write."""
+        if error.errno != errno.EBUSY or self.policy_active(policy_dir):
+            return False
+        LOG.info('%s: went offline (EBUSY); skipped', policy_dir)
+        return True
 
     def _table(self, policy_dir):
         # type: (str) -> Tuple[List[float], bool]
@@ -279,7 +338,14 @@ class CpuFreq(object):
     def snapshot(self):
         # type: () -> CpuFreqSnapshot
         """Governor, scaling_min/max_freq and (under userspace) scaling_setspeed of every active policy."""
-        return CpuFreqSnapshot([self._policy_state(p) for p in self.active_policy_dirs()])
+        states = []
+        for policy_dir in self.active_policy_dirs():
+            try:
+                states.append(self._policy_state(policy_dir))
+            except CpuFreqError as error:
+                if not self._went_offline(policy_dir, error):
+                    raise
+        return CpuFreqSnapshot(states)
 
     def current_frequency_hz(self):
         # type: () -> float
@@ -339,7 +405,15 @@ class CpuFreq(object):
         policies = self.active_policy_dirs()
         if self._initial is None:
             self._initial = self.snapshot()
-        applied = [self._pin_policy(policy_dir, f_hz) for policy_dir in policies]
+        applied = []
+        for policy_dir in policies:
+            try:
+                applied.append(self._pin_policy(policy_dir, f_hz))
+            except CpuFreqError as error:
+                if not self._went_offline(policy_dir, error):
+                    raise
+        if not applied:
+            raise CpuFreqError('%s: every cpufreq policy went offline while being set' % self.root)
         return applied[0]
 
     def restore(self, snapshot=None):
@@ -357,6 +431,8 @@ class CpuFreq(object):
             try:
                 self._restore_policy(state)
             except CpuFreqError as error:
+                if self._went_offline(state.policy_dir, error):
+                    continue   # down now: nvpmodel or hotplug brings it back with its own limits
                 LOG.error('cpufreq restore: %s', error)
                 first_error = first_error or error
         if first_error is not None:

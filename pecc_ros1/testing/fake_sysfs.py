@@ -12,7 +12,7 @@ import glob
 import os
 import stat
 import sys
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from pecc_ros1.hardware.cpufreq import cpu_root_of
 
@@ -137,7 +137,7 @@ def effective_policy_frequencies_hz(cpu_root):
     result = {}
     for policy_dir in _fake_policy_dirs(cpu_root):
         affected = os.path.join(policy_dir, 'affected_cpus')
-        if os.path.exists(affected) and not _read(affected):
+        if (os.path.exists(affected) and not _read(affected)) or _policy_offline(cpu_root, policy_dir):
             continue
         result[policy_dir] = _policy_effective_khz(policy_dir) * 1000.0
     return result
@@ -164,16 +164,61 @@ def sync_cur_freq(cpu_root):
         _write(os.path.join(policy_dir, 'cpuinfo_cur_freq'), _khz(f_hz))
 
 
-def set_cpus_online(cpu_root, online_cpus):
-    # type: (str, Sequence[int]) -> None
-    """Bring CPUs on/offline like hotplug does: cpuN/online and every policy's affected_cpus."""
+def set_cpus_online(cpu_root, online_cpus, empty_affected_cpus=True):
+    # type: (str, Sequence[int], bool) -> None
+    """Bring CPUs on/offline like hotplug does: cpuN/online and (kernel 4.9) every policy's affected_cpus.
+
+    empty_affected_cpus=False leaves affected_cpus as it was, as on newer kernels, whose inactive
+    policies answer EBUSY instead (emulate that with ebusy_for_inactive_policies).
+    """
     online = set(online_cpus)
     for path in glob.glob(os.path.join(cpu_root, 'cpu[0-9]*', 'online')):
         cpu = int(os.path.basename(os.path.dirname(path))[3:])
         _write(path, 1 if cpu in online else 0)
+    if not empty_affected_cpus:
+        return
     for policy_dir in _fake_policy_dirs(cpu_root):
         related = [int(word) for word in _read(os.path.join(policy_dir, 'related_cpus')).split()]
         _write(os.path.join(policy_dir, 'affected_cpus'), ' '.join(str(c) for c in related if c in online))
+
+
+def _policy_offline(cpu_root, policy_dir):
+    # type: (str, str) -> bool
+    """Every CPU in related_cpus has cpuN/online 0."""
+    related = [int(word) for word in _read(os.path.join(policy_dir, 'related_cpus')).split()]
+    online_paths = [os.path.join(cpu_root, 'cpu%d' % cpu, 'online') for cpu in related]
+    return not any(not os.path.exists(p) or _read(p) != '0' for p in online_paths)
+
+
+def _inactive_policy_of(cpu_root, path):
+    # type: (str, str) -> Optional[str]
+    real = os.path.realpath(path)
+    for policy_dir in _fake_policy_dirs(cpu_root):
+        if real.startswith(os.path.realpath(policy_dir) + os.sep) and _policy_offline(cpu_root, policy_dir):
+            return policy_dir
+    return None
+
+
+def ebusy_for_inactive_policies(cpu_root, read_text, write_text):
+    # type: (str, Callable[[str], str], Callable[[str, str], None]) -> Tuple[Callable[[str], str], Callable[[str, str], None]]
+    """(read, write) wrapping pecc_ros1.hardware._sysfs's: every file of a policy whose related_cpus are
+    all offline answers OSError(EBUSY), as drivers/cpufreq/cpufreq.c show()/store() do for an inactive
+    policy on newer kernels (4.9 empties affected_cpus instead). Monkeypatch them into _sysfs."""
+    def busy(path):
+        # type: (str) -> None
+        if _inactive_policy_of(cpu_root, path) is not None:
+            raise OSError(errno.EBUSY, os.strerror(errno.EBUSY), path)
+
+    def read(path):
+        # type: (str) -> str
+        busy(path)
+        return read_text(path)
+
+    def write(path, text):
+        # type: (str, str) -> None
+        busy(path)
+        write_text(path, text)
+    return read, write
 
 
 # ====================================================================== nvpmodel

@@ -302,6 +302,58 @@ def test_all_policies_offline_is_an_error(cpu_root):
         CpuFreq(cpu_root).set_frequency(1e9)
 
 
+def newer_kernel(monkeypatch, cpu_root):
+    """Inactive policies answer EBUSY to every file (and affected_cpus is not emptied)."""
+    read, write_ = fs.ebusy_for_inactive_policies(cpu_root, _sysfs.read_text, _sysfs.write_text)
+    monkeypatch.setattr(_sysfs, 'read_text', read)
+    monkeypatch.setattr(_sysfs, 'write_text', write_)
+
+
+def test_newer_kernels_ebusy_policies_are_inactive_from_related_cpus_and_online(cpu_root, monkeypatch):
+    newer_kernel(monkeypatch, cpu_root)
+    fs.set_cpus_online(cpu_root, [0, 1, 2, 3], empty_affected_cpus=False)
+    cpufreq = CpuFreq(cpu_root, method='minmax')
+    assert [os.path.basename(p) for p in cpufreq.active_policy_dirs()] == ['policy0', 'policy2']
+    assert cpufreq.online_cpus() == [0, 1, 2, 3]
+    assert len(cpufreq.snapshot().policies) == 2
+    assert cpufreq.set_frequency(1497.6e6) == 1497.6e6
+    assert limits_khz(cpu_root, 'policy2') == (1497600, 1497600)
+    assert limits_khz(cpu_root, 'policy4') == (115200, 2265600)
+    cpufreq.restore()
+    assert limits_khz(cpu_root, 'policy0') == (115200, 2265600)
+
+
+def test_a_cpu_without_an_online_file_is_online(cpu_root):
+    os.remove(os.path.join(cpu_root, 'cpu0', 'online'))
+    fs.set_cpus_online(cpu_root, [], empty_affected_cpus=False)
+    cpufreq = CpuFreq(cpu_root)
+    assert cpufreq.online_cpus() == [0]
+    assert [os.path.basename(p) for p in cpufreq.active_policy_dirs()] == ['policy0']
+
+
+def test_a_policy_going_offline_between_the_check_and_the_write_is_skipped(cpu_root, monkeypatch):
+    newer_kernel(monkeypatch, cpu_root)
+    cpufreq = CpuFreq(cpu_root, method='minmax')
+    real_write = _sysfs.write_text
+
+    def hotplug_during_write(path, text):
+        if 'policy6' in path:   # nvpmodel takes cpu6-7 down just now
+            fs.set_cpus_online(cpu_root, range(6), empty_affected_cpus=False)
+        real_write(path, text)
+    monkeypatch.setattr(_sysfs, 'write_text', hotplug_during_write)
+    assert cpufreq.set_frequency(1497.6e6) == 1497.6e6
+    assert [limits_khz(cpu_root, p) for p in ('policy0', 'policy2', 'policy4')] == [(1497600, 1497600)] * 3
+    cpufreq.restore()   # policy6 is down: skipped, not an error
+    assert limits_khz(cpu_root, 'policy4') == (115200, 2265600)
+
+
+def test_ebusy_from_a_policy_whose_cpus_are_online_is_a_failed_write(cpu_root, monkeypatch):
+    fail_writes(monkeypatch, errno.EBUSY, 'policy2/scaling_max_freq')
+    with pytest.raises(CpuFreqError, match='policy2/scaling_max_freq') as caught:
+        CpuFreq(cpu_root, method='minmax').set_frequency(2265.6e6 - 76.8e6 * 28)
+    assert caught.value.errno == errno.EBUSY
+
+
 # ---------------------------------------------------------------------- faults
 @pytest.mark.parametrize('error_number', [errno.EACCES, errno.EPERM])
 def test_permission_denied_raises_the_permission_subclass_naming_the_file(cpu_root, monkeypatch, error_number):
