@@ -1,7 +1,7 @@
 """Run metrics, one definition for every source of runs: weighted percentiles and the reaction distance.
 
 The simulator's run summaries (pecc_ros1.sim.run) and the robot sweep's run records
-(pecc_ros1.profiling.sweep.RunRecorder, fed by pecc_ros1.ros.tools.sweep_backend) both compute their latency
+(pecc_ros1.profiling.recorder.RunRecorder, fed by pecc_ros1.ros.tools.sweep_backend) both compute their latency
 percentiles and RD here, so sim rows and robot rows of a sweep log mean the same.
 """
 import math

@@ -28,7 +28,7 @@ import numpy as np
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked
 from pecc_ros1.profile import Profile
-from pecc_ros1.profiling.sweep import F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ
+from pecc_ros1.profiling.grid import F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ
 
 LOGGER = logging.getLogger(__name__)
 

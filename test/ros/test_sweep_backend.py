@@ -18,7 +18,7 @@ import rospy
 import rostest
 from dynamic_reconfigure.client import Client
 
-from pecc_ros1.profiling import sweep as ps
+from pecc_ros1.profiling import cli, grid, sweep
 from pecc_ros1.testing import fake_sysfs
 from pecc_ros1.ros.tools import sweep_backend
 from pecc_ros1.profiling.sweep_log import SweepLog, read_runs
@@ -74,7 +74,7 @@ class TestSweepBackend(unittest.TestCase):
                 '--cpufreq-root', self.cpu_root, '--settle-s', '0.2', '--connect-timeout-s', '20'] + list(extra)
 
     def backend(self, out, route_file, *extra):
-        args = ps.build_parser(sweep_backend.add_ros_arguments).parse_args(self.arguments(out, route_file, *extra))
+        args = cli.build_parser(sweep_backend.add_ros_arguments).parse_args(self.arguments(out, route_file, *extra))
         return sweep_backend.backend_from_args(args)
 
     def governor(self):
@@ -92,9 +92,9 @@ class TestSweepBackend(unittest.TestCase):
         out = os.path.join(self.tmp, 'sweep.csv')
         backend = self.backend(out, self.route_file)
         self.assertEqual(backend.rail_names(), ['cpu', 'motors'])  # ~total is the sum, not a rail
-        plan = ps.sweep_plan([F_LOW_HZ, F_MAX_HZ], [0.8, 1.6], 1)
+        plan = grid.sweep_plan([F_LOW_HZ, F_MAX_HZ], [0.8, 1.6], 1)
         try:
-            result = ps.run_sweep(backend, SweepLog(out), plan, progress=False)
+            result = sweep.run_sweep(backend, SweepLog(out), plan, progress=False)
         finally:
             backend.close()
         self.assertEqual((result.recorded, result.failed), (4, 0))
@@ -151,11 +151,11 @@ class TestSweepBackend(unittest.TestCase):
 
     def test_4_missing_move_base_stops_with_a_message(self):
         out = os.path.join(self.tmp, 'none.csv')
-        args = ps.build_parser(sweep_backend.add_ros_arguments).parse_args(
+        args = cli.build_parser(sweep_backend.add_ros_arguments).parse_args(
             self.arguments(out, self.route_file, '--move-base', '/nowhere', '--connect-timeout-s', '1',
                            '--f-hz', '%.0f' % F_MAX_HZ, '--s-max-list', '0.8', '--runs', '1', '--quiet'))
         stream = io.StringIO()
-        self.assertEqual(ps.run_cli(args, sweep_backend.backend_from_args(args), stream), 1)
+        self.assertEqual(cli.run_cli(args, sweep_backend.backend_from_args(args), stream), 1)
         self.assertIn('move_base action server /nowhere not available', stream.getvalue())
         self.assertFalse(os.path.exists(out))
         self.assertEqual(self.governor(), 'schedutil')

@@ -17,7 +17,7 @@ import yaml
 from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, open_rail_reader
 from pecc_ros1.profile import Profile
-from pecc_ros1.profiling.sweep import SimSweepBackend
+from pecc_ros1.profiling.sim_backend import SimSweepBackend
 from pecc_ros1.ros.robot.ina_publisher import check_rail_topics, topic_name_for
 from pecc_ros1.param_checks import parse_rails
 from pecc_ros1.sim import compute

@@ -4,7 +4,10 @@ import math
 
 import pytest
 
-from pecc_ros1.profiling import sweep as ps
+from pecc_ros1.profiling import cli, grid, sweep
+from pecc_ros1.profiling.goals import Pose2D, load_route_goals
+from pecc_ros1.profiling.recorder import RunRecorder
+from pecc_ros1.profiling.sim_backend import SimSweepBackend
 from pecc_ros1.testing.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
 from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, read_runs, run_key
 
@@ -58,68 +61,69 @@ def keys_of(points):
 
 # ---------------------------------------------------------------------- the grid
 def test_default_grid_is_the_xavier_frequencies_in_the_paper_window():
-    f_hz_list = ps.frequencies_in_window(XAVIER_HZ)
+    f_hz_list = grid.frequencies_in_window(XAVIER_HZ)
     assert len(f_hz_list) == 16
     assert f_hz_list[0] == 1113600000.0 and f_hz_list[-1] == 2265600000.0
     assert f_hz_list == sorted(f_hz_list)
 
 
 def test_window_with_no_available_frequency_is_an_error_naming_them():
-    with pytest.raises(ps.SweepError, match=r'no available frequency lies in 1\.11\.\.2\.27 GHz.*729600000'):
-        ps.frequencies_in_window([652800000.0, 729600000.0])
+    with pytest.raises(sweep.SweepError, match=r'no available frequency lies in 1\.11\.\.2\.27 GHz.*729600000'):
+        grid.frequencies_in_window([652800000.0, 729600000.0])
 
 
 def test_empty_grid_and_bad_runs_are_errors():
-    with pytest.raises(ps.SweepError, match='grid is empty'):
-        ps.sweep_plan([], [0.4], 5)
-    with pytest.raises(ps.SweepError, match='grid is empty'):
-        ps.sweep_plan([1.2e9], [], 5)
-    with pytest.raises(ps.SweepError, match='--runs must be at least 1'):
-        ps.sweep_plan([1.2e9], [0.4], 0)
+    with pytest.raises(sweep.SweepError, match='grid is empty'):
+        grid.sweep_plan([], [0.4], 5)
+    with pytest.raises(sweep.SweepError, match='grid is empty'):
+        grid.sweep_plan([1.2e9], [], 5)
+    with pytest.raises(sweep.SweepError, match='--runs must be at least 1'):
+        grid.sweep_plan([1.2e9], [0.4], 0)
 
 
 def test_speed_lists_and_ranges():
-    assert ps.parse_speeds('0.4:2.4:0.4') == [0.4, 0.8, 1.2, 1.6, 2.0, 2.4]
-    assert ps.parse_speeds('1.2, 0.4,0.8') == [0.4, 0.8, 1.2]
-    with pytest.raises(ps.SweepError, match='whole number'):
-        ps.parse_speeds('0.4:2.4:0.3')
-    with pytest.raises(ps.SweepError, match='positive'):
-        ps.parse_speeds('0.4,-0.8')
-    with pytest.raises(ps.SweepError, match='not a comma-separated list'):
-        ps.parse_speeds('fast')
+    assert grid.parse_speeds('0.4:2.4:0.4') == [0.4, 0.8, 1.2, 1.6, 2.0, 2.4]
+    assert grid.parse_speeds('1.2, 0.4,0.8') == [0.4, 0.8, 1.2]
+    with pytest.raises(sweep.SweepError, match='whole number'):
+        grid.parse_speeds('0.4:2.4:0.3')
+    with pytest.raises(sweep.SweepError, match='positive'):
+        grid.parse_speeds('0.4,-0.8')
+    with pytest.raises(sweep.SweepError, match='not a comma-separated list'):
+        grid.parse_speeds('fast')
 
 
 def test_explicit_frequencies_are_in_hz_and_must_be_available():
-    assert ps.parse_frequencies('1190400000,1113600000') == [1113600000.0, 1190400000.0]
-    with pytest.raises(ps.SweepError, match='below 10 MHz'):
-        ps.parse_frequencies('1113600')  # kHz by mistake
-    with pytest.raises(ps.SweepError, match='1500000000 Hz is not an available frequency \\(nearest 1497600000 Hz\\)'):
-        ps.check_against_available([1.5e9], XAVIER_HZ)
-    assert ps.check_against_available([1.5e9], None) == [1.5e9]  # a bounds-only driver takes any value
+    assert grid.parse_frequencies('1190400000,1113600000') == [1113600000.0, 1190400000.0]
+    with pytest.raises(sweep.SweepError, match='below 10 MHz'):
+        grid.parse_frequencies('1113600')  # kHz by mistake
+    with pytest.raises(sweep.SweepError,
+                       match='1500000000 Hz is not an available frequency \\(nearest 1497600000 Hz\\)'):
+        grid.check_against_available([1.5e9], XAVIER_HZ)
+    assert grid.check_against_available([1.5e9], None) == [1.5e9]  # a bounds-only driver takes any value
 
 
 def test_run_order_covers_the_grid_before_repeating_and_pair_order_groups_runs():
-    by_run = ps.sweep_plan([2e9, 1e9], [0.8, 0.4], 2, 'run')
+    by_run = grid.sweep_plan([2e9, 1e9], [0.8, 0.4], 2, 'run')
     assert by_run[:4] == [(1e9, 0.4, 0), (1e9, 0.8, 0), (2e9, 0.4, 0), (2e9, 0.8, 0)]
     assert [point[2] for point in by_run[4:]] == [1, 1, 1, 1]
-    by_pair = ps.sweep_plan([2e9, 1e9], [0.8, 0.4], 2, 'pair')
+    by_pair = grid.sweep_plan([2e9, 1e9], [0.8, 0.4], 2, 'pair')
     assert by_pair[:2] == [(1e9, 0.4, 0), (1e9, 0.4, 1)]
     assert sorted(by_pair) == sorted(by_run)
 
 
 def test_run_seeds_are_reproducible_and_distinct():
-    seeds = {ps.run_seed(0, f, s, r) for f in XAVIER_HZ[13:] for s in ps.DEFAULT_S_MAX_LIST_MPS for r in range(5)}
+    seeds = {grid.run_seed(0, f, s, r) for f in XAVIER_HZ[13:] for s in grid.DEFAULT_S_MAX_LIST_MPS for r in range(5)}
     assert len(seeds) == 16 * 6 * 5
-    assert ps.run_seed(0, 1113600000.0, 0.4, 3) == ps.run_seed(0, 1113600000.0, 0.4 + 1e-9, 3)
-    assert ps.run_seed(0, 1113600000.0, 0.4, 3) != ps.run_seed(1, 1113600000.0, 0.4, 3)
+    assert grid.run_seed(0, 1113600000.0, 0.4, 3) == grid.run_seed(0, 1113600000.0, 0.4 + 1e-9, 3)
+    assert grid.run_seed(0, 1113600000.0, 0.4, 3) != grid.run_seed(1, 1113600000.0, 0.4, 3)
 
 
 # ---------------------------------------------------------------------- the loop
 def test_sweep_records_one_row_per_run(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0, 2265600000.0], [0.4, 2.4], 2)
+    plan = grid.sweep_plan([1113600000.0, 2265600000.0], [0.4, 2.4], 2)
     backend = FakeBackend(fail_pairs={(2265600000.0, 2.4)})
-    result = ps.run_sweep(backend, SweepLog(path), plan, progress=False)
+    result = sweep.run_sweep(backend, SweepLog(path), plan, progress=False)
     assert (result.planned, result.already_done, result.recorded, result.failed) == (8, 0, 8, 2)
     assert result.complete
     runs = read_runs(path)
@@ -132,14 +136,14 @@ def test_sweep_records_one_row_per_run(tmp_path):
 
 def test_resume_after_a_crash_mid_sweep_loses_only_the_run_in_progress(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0, 1190400000.0, 1267200000.0], [0.4, 1.2], 2)
+    plan = grid.sweep_plan([1113600000.0, 1190400000.0, 1267200000.0], [0.4, 1.2], 2)
     crashing = FakeBackend(crash_at_call=5)
     with pytest.raises(Crash):
-        ps.run_sweep(crashing, SweepLog(path), plan, progress=False)
+        sweep.run_sweep(crashing, SweepLog(path), plan, progress=False)
     assert len(read_runs(path)) == 4  # the four finished runs survive; the fifth was in progress
 
     resumed = FakeBackend()
-    result = ps.run_sweep(resumed, SweepLog(path), plan, progress=False)
+    result = sweep.run_sweep(resumed, SweepLog(path), plan, progress=False)
     assert (result.already_done, result.recorded) == (4, len(plan) - 4)
     assert resumed.calls == plan[4:]  # starts with the run that crashed, drives nothing twice
     assert sorted(keys_of([(r['f_hz'], r['s_max_mps'], r['run']) for r in read_runs(path)])) == sorted(keys_of(plan))
@@ -147,42 +151,42 @@ def test_resume_after_a_crash_mid_sweep_loses_only_the_run_in_progress(tmp_path)
 
 def test_resume_after_a_crash_mid_write_redrives_the_truncated_run(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0], [0.4, 0.8, 1.2], 1)
-    ps.run_sweep(FakeBackend(), SweepLog(path), plan[:2], progress=False)
+    plan = grid.sweep_plan([1113600000.0], [0.4, 0.8, 1.2], 1)
+    sweep.run_sweep(FakeBackend(), SweepLog(path), plan[:2], progress=False)
     with open(path, 'a') as stream:
         stream.write('1113600000,1.2,0,loop,83.3')  # the process died while writing the third row
     backend = FakeBackend()
-    result = ps.run_sweep(backend, SweepLog(path), plan, progress=False)
+    result = sweep.run_sweep(backend, SweepLog(path), plan, progress=False)
     assert backend.calls == [plan[2]] and result.already_done == 2
     assert len(read_runs(path)) == 3
 
 
 def test_a_finished_sweep_drives_nothing(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0], [0.4, 0.8], 3)
-    ps.run_sweep(FakeBackend(), SweepLog(path), plan, progress=False)
+    plan = grid.sweep_plan([1113600000.0], [0.4, 0.8], 3)
+    sweep.run_sweep(FakeBackend(), SweepLog(path), plan, progress=False)
     again = FakeBackend()
-    result = ps.run_sweep(again, SweepLog(path), plan, progress=False)
+    result = sweep.run_sweep(again, SweepLog(path), plan, progress=False)
     assert again.calls == [] and result.recorded == 0 and result.already_done == 6 and result.complete
 
 
 def test_a_larger_grid_resumes_around_the_runs_it_has(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    ps.run_sweep(FakeBackend(), SweepLog(path), ps.sweep_plan([1113600000.0], [0.4], 2), progress=False)
-    bigger = ps.sweep_plan([1113600000.0, 1190400000.0], [0.4], 3)
+    sweep.run_sweep(FakeBackend(), SweepLog(path), grid.sweep_plan([1113600000.0], [0.4], 2), progress=False)
+    bigger = grid.sweep_plan([1113600000.0, 1190400000.0], [0.4], 3)
     backend = FakeBackend()
-    ps.run_sweep(backend, SweepLog(path), bigger, progress=False)
+    sweep.run_sweep(backend, SweepLog(path), bigger, progress=False)
     assert sorted(backend.calls) == sorted(set(bigger) - {(1113600000.0, 0.4, 0), (1113600000.0, 0.4, 1)})
 
 
 def test_a_log_of_another_route_or_other_rails_is_refused(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0], [0.4], 2)
-    ps.run_sweep(FakeBackend(), SweepLog(path), plan[:1], progress=False)
-    with pytest.raises(ps.SweepError, match="holds runs of route 'loop'; this sweep drives 'AB'"):
-        ps.run_sweep(FakeBackend(route_name='AB'), SweepLog(path), plan, progress=False)
-    with pytest.raises(ps.SweepError, match='recorded with the rails power_CPU_w, power_MOTORS_w'):
-        ps.run_sweep(FakeBackend(rails=('VDD_IN',)), SweepLog(path), plan, progress=False)
+    plan = grid.sweep_plan([1113600000.0], [0.4], 2)
+    sweep.run_sweep(FakeBackend(), SweepLog(path), plan[:1], progress=False)
+    with pytest.raises(sweep.SweepError, match="holds runs of route 'loop'; this sweep drives 'AB'"):
+        sweep.run_sweep(FakeBackend(route_name='AB'), SweepLog(path), plan, progress=False)
+    with pytest.raises(sweep.SweepError, match='recorded with the rails power_CPU_w, power_MOTORS_w'):
+        sweep.run_sweep(FakeBackend(rails=('VDD_IN',)), SweepLog(path), plan, progress=False)
 
 
 def test_a_backend_record_that_breaks_the_log_stops_the_sweep(tmp_path):
@@ -193,7 +197,8 @@ def test_a_backend_record_that_breaks_the_log_stops_the_sweep(tmp_path):
             return record
 
     with pytest.raises(SweepLogError, match='energy_j must not be negative'):
-        ps.run_sweep(Negative(), SweepLog(str(tmp_path / 's.csv')), ps.sweep_plan([1.2e9], [0.4], 1), progress=False)
+        sweep.run_sweep(Negative(), SweepLog(str(tmp_path / 's.csv')), grid.sweep_plan([1.2e9], [0.4], 1),
+                        progress=False)
 
 
 class FakeClock(object):
@@ -206,8 +211,8 @@ class FakeClock(object):
 
 def test_progress_bar_shows_eta_from_this_sessions_runs(tmp_path):
     path = str(tmp_path / 'sweep.csv')
-    plan = ps.sweep_plan([1113600000.0, 1190400000.0], [0.4, 0.8], 2)  # 8 runs
-    ps.run_sweep(FakeBackend(), SweepLog(path), plan[:4], progress=False)
+    plan = grid.sweep_plan([1113600000.0, 1190400000.0], [0.4, 0.8], 2)  # 8 runs
+    sweep.run_sweep(FakeBackend(), SweepLog(path), plan[:4], progress=False)
     clock = FakeClock()
 
     class Slow(FakeBackend):
@@ -216,7 +221,7 @@ def test_progress_bar_shows_eta_from_this_sessions_runs(tmp_path):
             return FakeBackend.run_pair(self, f_hz, s_max_mps, run_index)
 
     stream = io.StringIO()
-    ps.run_sweep(Slow(), SweepLog(path), plan, stream=stream, clock=clock)
+    sweep.run_sweep(Slow(), SweepLog(path), plan, stream=stream, clock=clock)
     lines = stream.getvalue().splitlines()
     assert lines[0].startswith('sweep [') and '50% 4/8 ETA ? resuming' in lines[0]
     assert '62% 5/8 ETA 3m00s' in lines[1]  # one run took 60 s in this session, three left
@@ -226,14 +231,14 @@ def test_progress_bar_shows_eta_from_this_sessions_runs(tmp_path):
 
 # ---------------------------------------------------------------------- command line
 def parse(argv):
-    return ps.build_parser(ps.add_sim_arguments).parse_args(argv)
+    return cli.build_parser(cli.add_sim_arguments).parse_args(argv)
 
 
 def test_cli_sweeps_with_a_backend_and_closes_it(tmp_path):
     out = str(tmp_path / 'sweep.csv')
     backend = FakeBackend()
     stream = io.StringIO()
-    status = ps.run_cli(parse(['--out', out, '--f-hz', '1113600000,2265600000', '--s-max-list', '0.4,2.4',
+    status = cli.run_cli(parse(['--out', out, '--f-hz', '1113600000,2265600000', '--s-max-list', '0.4,2.4',
                                '--runs', '1', '--quiet']), backend, stream)
     assert status == 0 and backend.closed == 1
     assert len(read_runs(out)) == 4
@@ -242,7 +247,7 @@ def test_cli_sweeps_with_a_backend_and_closes_it(tmp_path):
 
 def test_cli_default_grid_is_16_by_6_by_5(tmp_path):
     stream = io.StringIO()
-    status = ps.run_cli(parse(['--out', str(tmp_path / 's.csv'), '--dry-run']), FakeBackend(), stream)
+    status = cli.run_cli(parse(['--out', str(tmp_path / 's.csv'), '--dry-run']), FakeBackend(), stream)
     text = stream.getvalue()
     assert status == 0
     assert 'S [m/s]: 0.4,0.8,1.2,1.6,2,2.4' in text
@@ -253,28 +258,28 @@ def test_cli_default_grid_is_16_by_6_by_5(tmp_path):
 def test_cli_reports_bad_input_and_backend_errors_with_a_status(tmp_path):
     stream = io.StringIO()
     backend = FakeBackend(available_hz=[652800000.0])
-    assert ps.run_cli(parse(['--out', str(tmp_path / 's.csv')]), backend, stream) == 2
+    assert cli.run_cli(parse(['--out', str(tmp_path / 's.csv')]), backend, stream) == 2
     assert 'no available frequency lies in' in stream.getvalue() and backend.closed == 1
 
     class Unreachable(FakeBackend):
         def run_pair(self, f_hz, s_max_mps, run_index):
-            raise ps.BackendError('move_base action server not available')
+            raise sweep.BackendError('move_base action server not available')
 
     stream = io.StringIO()
-    status = ps.run_cli(parse(['--out', str(tmp_path / 's.csv'), '--quiet']), Unreachable(), stream)
+    status = cli.run_cli(parse(['--out', str(tmp_path / 's.csv'), '--quiet']), Unreachable(), stream)
     assert status == 1 and 'move_base action server not available' in stream.getvalue()
     assert 'run the same command to go on' in stream.getvalue()
 
 
 def test_cli_needs_frequencies_when_the_backend_cannot_list_them(tmp_path):
     stream = io.StringIO()
-    status = ps.run_cli(parse(['--out', str(tmp_path / 's.csv')]), FakeBackend(available_hz=None), stream)
+    status = cli.run_cli(parse(['--out', str(tmp_path / 's.csv')]), FakeBackend(available_hz=None), stream)
     assert status == 2 and 'give --f-hz' in stream.getvalue()
 
 
 def test_requested_backend_is_found_without_parsing_everything():
-    assert ps.requested_backend(['--out', 'x.csv']) == 'sim'
-    assert ps.requested_backend(['--out', 'x.csv', '--backend', 'ros', '--goals', 'g.yaml']) == 'ros'
+    assert cli.requested_backend(['--out', 'x.csv']) == 'sim'
+    assert cli.requested_backend(['--out', 'x.csv', '--backend', 'ros', '--goals', 'g.yaml']) == 'ros'
 
 
 # ---------------------------------------------------------------------- the simulated AGR
@@ -282,7 +287,7 @@ def test_sim_backend_drives_a_small_real_grid(tmp_path):
     out = str(tmp_path / 'sim.csv')
     argv = ['--out', out, '--route', 'RS', '--f-hz', '1113600000,2265600000', '--s-max-list', '0.4,2.4',
             '--runs', '1', '--quiet']
-    assert ps.main(argv) == 0
+    assert cli.main(argv) == 0
     runs = read_runs(out)
     assert len(runs) == 4 and all(r['succeeded'] and r['route'] == 'RS' for r in runs)
     by_pair = {(r['f_hz'], r['s_max_mps']): r for r in runs}
@@ -292,18 +297,18 @@ def test_sim_backend_drives_a_small_real_grid(tmp_path):
     assert all(math.isclose(r['power_w'], r['energy_j'] / r['duration_s'], rel_tol=1e-9) for r in runs)
     assert any(name.startswith('power_') and name.endswith('_w') and name != 'power_w' for name in runs[0])
     again = read_runs(out)
-    assert ps.main(argv) == 0 and read_runs(out) == again  # resumed: nothing driven twice, same rows
+    assert cli.main(argv) == 0 and read_runs(out) == again  # resumed: nothing driven twice, same rows
 
 
 def test_sim_backend_runs_are_reproducible(tmp_path):
-    backend = ps.SimSweepBackend('RS', base_seed=7)
+    backend = SimSweepBackend('RS', base_seed=7)
     assert backend.run_pair(1113600000.0, 1.2, 2) == backend.run_pair(1113600000.0, 1.2, 2)
     assert backend.run_pair(1113600000.0, 1.2, 2) != backend.run_pair(1113600000.0, 1.2, 3)
 
 
 def test_sim_backend_refuses_an_unknown_route():
-    with pytest.raises(ps.SweepError, match="--route: unknown route 'nowhere'"):
-        ps.SimSweepBackend('nowhere')
+    with pytest.raises(sweep.SweepError, match="--route: unknown route 'nowhere'"):
+        SimSweepBackend('nowhere')
 
 
 # ---------------------------------------------------------------------- the ros backend's ROS-free parts
@@ -323,12 +328,12 @@ def write(tmp_path, name, text):
 
 
 def test_route_goals_file(tmp_path):
-    route = ps.load_route_goals(write(tmp_path, 'ab.yaml', ROUTE_YAML))
+    route = load_route_goals(write(tmp_path, 'ab.yaml', ROUTE_YAML))
     assert route.name == 'AB' and route.frame_id == 'map'
-    assert route.start == ps.Pose2D(0.0, 0.0, 0.0)
-    assert route.goals == [ps.Pose2D(12.5, 0.0, 0.0), ps.Pose2D(12.5, 8.0, 1.5708)]
-    bare = ps.load_route_goals(write(tmp_path, 'corridor.yaml', 'goals:\n  - {x: 3, y: 4}\n'))
-    assert bare.name == 'corridor' and bare.start is None and bare.goals == [ps.Pose2D(3.0, 4.0, 0.0)]
+    assert route.start == Pose2D(0.0, 0.0, 0.0)
+    assert route.goals == [Pose2D(12.5, 0.0, 0.0), Pose2D(12.5, 8.0, 1.5708)]
+    bare = load_route_goals(write(tmp_path, 'corridor.yaml', 'goals:\n  - {x: 3, y: 4}\n'))
+    assert bare.name == 'corridor' and bare.start is None and bare.goals == [Pose2D(3.0, 4.0, 0.0)]
 
 
 @pytest.mark.parametrize('text, message', [
@@ -344,14 +349,14 @@ def test_route_goals_file(tmp_path):
 ])
 def test_route_goals_file_errors_name_the_file_and_field(tmp_path, text, message):
     path = write(tmp_path, 'bad.yaml', text)
-    with pytest.raises(ps.SweepError, match=message) as error:
-        ps.load_route_goals(path)
+    with pytest.raises(sweep.SweepError, match=message) as error:
+        load_route_goals(path)
     assert path in str(error.value)
 
 
 def test_route_goals_file_missing(tmp_path):
-    with pytest.raises(ps.SweepError, match='cannot read the route file'):
-        ps.load_route_goals(str(tmp_path / 'none.yaml'))
+    with pytest.raises(sweep.SweepError, match='cannot read the route file'):
+        load_route_goals(str(tmp_path / 'none.yaml'))
 
 
 def test_shipped_route_files_load():
@@ -360,11 +365,11 @@ def test_shipped_route_files_load():
     files = glob.glob(os.path.join(os.path.dirname(__file__), '..', '..', 'config', 'routes', '*.yaml'))
     assert files
     for path in files:
-        assert ps.load_route_goals(path).goals
+        assert load_route_goals(path).goals
 
 
 def test_run_recorder_integrates_rails_over_exactly_the_run():
-    recorder = ps.RunRecorder(['CPU', 'MOTORS'], start_s=10.0, last_rail_power_w={'CPU': 4.0, 'MOTORS': 0.0})
+    recorder = RunRecorder(['CPU', 'MOTORS'], start_s=10.0, last_rail_power_w={'CPU': 4.0, 'MOTORS': 0.0})
     recorder.add_rail_sample('CPU', 9.5, 100.0)  # before the start: ignored
     for k in range(1, 20):
         recorder.add_rail_sample('CPU', 10.0 + 0.5 * k, 4.0)
@@ -380,7 +385,7 @@ def test_run_recorder_integrates_rails_over_exactly_the_run():
 
 
 def test_run_recorder_distance_speed_latency_and_rd():
-    recorder = ps.RunRecorder(['CPU'], start_s=0.0, last_rail_power_w={'CPU': 5.0})
+    recorder = RunRecorder(['CPU'], start_s=0.0, last_rail_power_w={'CPU': 5.0})
     recorder.add_odometry(0.0, 0.0, 0.0, 0.0)
     for k in range(1, 101):  # 1 m/s along x for 10 s, odometry at 10 Hz
         recorder.add_odometry(0.1 * k, 0.1 * k, 0.0, 1.0)
@@ -400,7 +405,7 @@ def test_run_recorder_distance_speed_latency_and_rd():
 
 
 def test_run_recorder_takes_the_step_to_the_end_pose_after_the_end():
-    recorder = ps.RunRecorder(['CPU'], start_s=0.0)
+    recorder = RunRecorder(['CPU'], start_s=0.0)
     recorder.add_odometry(0.0, 0.0, 0.0, 0.0)
     recorder.add_odometry(0.9, 0.9, 0.0, 1.0)
     recorder.stop(1.0)
@@ -410,7 +415,7 @@ def test_run_recorder_takes_the_step_to_the_end_pose_after_the_end():
 
 
 def test_run_recorder_without_data_gives_nan_not_a_crash():
-    recorder = ps.RunRecorder(['CPU'], start_s=5.0)
+    recorder = RunRecorder(['CPU'], start_s=5.0)
     with pytest.raises(ValueError, match='before stop'):
         recorder.record(False, 'x')
     recorder.stop(7.0)
@@ -426,7 +431,7 @@ def test_make_reference_profile_sweeps_the_paper_grid_trains_and_writes_16_by_51
     out = str(tmp_path / 'profiles' / 'reference.csv')
     work = str(tmp_path / 'work')
     argv = ['--out', out, '--work-dir', work, '--runs', '1', '--epochs', '30', '--quiet', '--no-plots']
-    assert ps.make_reference_profile_main(argv) == 0
+    assert cli.make_reference_profile_main(argv) == 0
     runs = read_runs(str(tmp_path / 'work' / 'sweep.csv'))
     assert len(runs) == 16 * 6 and {r['route'] for r in runs} == {'profiling'}
     assert sorted({r['f_hz'] for r in runs}) == [khz * 1000.0 for khz in XAVIER_CARMEL_FREQUENCIES_KHZ[13:]]
@@ -435,5 +440,5 @@ def test_make_reference_profile_sweeps_the_paper_grid_trains_and_writes_16_by_51
     assert list(profile.s_max_mps[:3]) == [0.4, 0.44, 0.48]
     assert 'make_reference_profile: %s written' % out in capsys.readouterr().err
     # a second call resumes the sweep (nothing to drive) and trains again
-    assert ps.make_reference_profile_main(argv) == 0
+    assert cli.make_reference_profile_main(argv) == 0
     assert len(read_runs(str(tmp_path / 'work' / 'sweep.csv'))) == 16 * 6

@@ -14,8 +14,8 @@ move_base drives the route's goals in order (actionlib, move_base_msgs/MoveBaseA
 (std_msgs/Float64 [W], as ina_publisher publishes them) through the core EnergyMeter, the e2e latency
 from /scan stamps to /cmd_vel arrivals through the core LatencyTracker (latency_monitor's
 ScanCommandLatency: the same pairing and clock-reset rules as that node), distance and speed from /odom;
-the record's percentiles and RD by pecc_ros1.run_stats (profiling_sweep.RunRecorder). A goal that
-move_base does not reach (aborted, rejected, or over --goal-timeout-s: cancelled) ends the run as failed;
+the record's percentiles and RD by pecc_ros1.run_stats (pecc_ros1.profiling.recorder.RunRecorder). A goal
+that move_base does not reach (aborted, rejected, or over --goal-timeout-s: cancelled) ends the run as failed;
 not getting back to the start pose, an actuator that cannot be set, or move_base missing stops the sweep
 (BackendError; the log keeps every finished run). At the end (also on Ctrl-C) the active goal is
 cancelled and the DWA speeds and CPU frequency settings found at start are restored.
@@ -38,8 +38,10 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
-from pecc_ros1.profiling import sweep as profiling_sweep
-from pecc_ros1.profiling.sweep import BackendError, RouteGoals, RunRecorder, SweepError, load_route_goals
+from pecc_ros1.profiling import cli as profiling_cli
+from pecc_ros1.profiling.goals import RouteGoals, load_route_goals
+from pecc_ros1.profiling.recorder import RunRecorder
+from pecc_ros1.profiling.sweep import BackendError, SweepError
 from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
 from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency, speed_of
 from pecc_ros1.ros.rosconsole import route_core_logging
@@ -396,7 +398,7 @@ def main(argv=None):
     """profile_sweep --backend ros: the node's own signal handling is off, so Ctrl-C reaches the sweep,
     which cancels the goal and restores the robot before ROS shuts down."""
     argv = rospy.myargv(sys.argv)[1:] if argv is None else list(argv)
-    args = profiling_sweep.build_parser(add_ros_arguments).parse_args(argv)
+    args = profiling_cli.build_parser(add_ros_arguments).parse_args(argv)
     rospy.init_node(NODE_NAME, anonymous=True, disable_signals=True)
     route_core_logging()
     try:
@@ -405,6 +407,6 @@ def main(argv=None):
         except (SweepError, BackendError) as error:
             sys.stderr.write('profile_sweep: error: %s\n' % error)
             return 2
-        return profiling_sweep.run_cli(args, backend)
+        return profiling_cli.run_cli(args, backend)
     finally:
         rospy.signal_shutdown('profile_sweep done')
