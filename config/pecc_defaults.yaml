@@ -1,5 +1,5 @@
 # pecc_node defaults (loaded by launch/pecc.launch into the node's private namespace, ~).
-# Units are SI; the README ("pecc_node") documents every parameter.
+# Units are SI; docs/ros_api.md ("pecc_node") documents every parameter.
 
 # --- run-time tunables (cfg/PECC.cfg): also settable live, e.g.
 #     rosrun dynamic_reconfigure dynparam set /pecc rd_des 0.5
