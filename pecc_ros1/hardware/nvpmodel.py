@@ -32,10 +32,15 @@ LOG = logging.getLogger(__name__)
 DEFAULT_CONF = '/etc/nvpmodel.conf'
 UNCAPPED_HZ = math.inf          # a mode whose CPU MAX_FREQ is -1
 _MATCH_SLACK_HZ = 1e3           # f values from a profile and caps from sysfs agree to the kHz
+_INT_MAX_KHZ = 2147483647       # what `nvpmodel -p --verbose` shows for -1 (jetson_stats tests/nvpmodel)
 
 _HEADER = re.compile(r'^<\s*(\w+)\s*(.*?)\s*>$')
 _ATTRIBUTE = re.compile(r'(\w+)=(\S+)')
 _QUERY_NAME = re.compile(r'NV Power Mode:\s*(\S+)')
+# nvpmodel -m into a mode needing a reboot prints "NVPM WARN: Reboot required for changing to this power
+# mode: N" and "NVPM WARN: DO YOU WANT TO REBOOT NOW? enter YES/yes to confirm:" (NVIDIA forum reports,
+# JetPack 5/6), then reads stdin.
+_REBOOT_PROMPT = re.compile(r'reboot required|want to reboot', re.IGNORECASE)
 
 
 class NvpModelError(Exception):
@@ -43,20 +48,47 @@ class NvpModelError(Exception):
 
 
 class PowerMode(object):
-    """One POWER_MODEL block: id, name, CPU cap [Hz] (inf = uncapped, None = not set) and online cores."""
+    """One POWER_MODEL block: what switching to it does, not only its CPU cap.
 
-    __slots__ = ('mode_id', 'name', 'cpu_max_freq_hz', 'online_cores')
+    cpu_max_freq_hz: the CPU cap [Hz] (inf = uncapped, None = not set); cpu_min_freq_hz: the floor the
+    governor keeps within the mode (None = not set); online_cores: how many CPU_ONLINE lines say 1;
+    tpc_pg_mask: TPC_POWER_GATING TPC_PG_MASK (GPU TPCs gated; applied at boot, so a mode with another
+    mask needs a reboot); other_clocks: {'GPU MAX_FREQ': value, 'EMC MAX_FREQ': ...} as written in the
+    conf (GPU/EMC in Hz there; 0 or -1 = not capped).
+    """
 
-    def __init__(self, mode_id, name, cpu_max_freq_hz=None, online_cores=None):
-        # type: (int, str, Optional[float], Optional[int]) -> None
+    __slots__ = ('mode_id', 'name', 'cpu_max_freq_hz', 'online_cores', 'tpc_pg_mask', 'cpu_min_freq_hz',
+                 'other_clocks')
+
+    def __init__(self, mode_id, name, cpu_max_freq_hz=None, online_cores=None, tpc_pg_mask=None,
+                 cpu_min_freq_hz=None, other_clocks=None):
+        # type: (int, str, Optional[float], Optional[int], Optional[int], Optional[float], Optional[Dict[str, int]]) -> None
         self.mode_id = mode_id
         self.name = name
         self.cpu_max_freq_hz = cpu_max_freq_hz
         self.online_cores = online_cores
+        self.tpc_pg_mask = tpc_pg_mask
+        self.cpu_min_freq_hz = cpu_min_freq_hz
+        self.other_clocks = dict(other_clocks or {})
 
     def __repr__(self):
-        return 'PowerMode(%d, %r, cpu_max_freq_hz=%r, online_cores=%r)' % (
-            self.mode_id, self.name, self.cpu_max_freq_hz, self.online_cores)
+        return 'PowerMode(%d, %r, cpu_max_freq_hz=%r, online_cores=%r, tpc_pg_mask=%r)' % (
+            self.mode_id, self.name, self.cpu_max_freq_hz, self.online_cores, self.tpc_pg_mask)
+
+    def describe(self):
+        # type: () -> str
+        """'MODE_15W (2): CPU 1.2 GHz cap, 1.2 GHz floor, 4 cores online, TPC mask 0, GPU MAX_FREQ ...'."""
+        def ghz(f_hz):
+            # type: (Optional[float]) -> str
+            if f_hz is None:
+                return 'not set'
+            return 'none' if math.isinf(f_hz) else '%.4g GHz' % (f_hz / 1e9)
+        parts = ['CPU cap %s' % ghz(self.cpu_max_freq_hz), 'floor %s' % ghz(self.cpu_min_freq_hz),
+                 '%s cores online' % ('?' if self.online_cores is None else self.online_cores)]
+        if self.tpc_pg_mask is not None:
+            parts.append('TPC mask %d' % self.tpc_pg_mask)
+        parts += ['%s %d' % (key, value) for key, value in sorted(self.other_clocks.items())]
+        return '%s (%d): %s' % (self.name, self.mode_id, ', '.join(parts))
 
 
 class NvpModeState(object):
@@ -86,15 +118,22 @@ class _ModeBuilder(object):
         self.mode_id = mode_id
         self.name = name
         self.cpu_caps_khz = []  # type: List[int]
+        self.cpu_floors_khz = []  # type: List[int]
         self.online_flags = []  # type: List[bool]
+        self.tpc_pg_mask = None  # type: Optional[int]
+        self.other_clocks = {}  # type: Dict[str, int]
 
     def build(self):
         # type: () -> PowerMode
         cap_hz = None  # type: Optional[float]
         if self.cpu_caps_khz:
             cap_hz = UNCAPPED_HZ if -1 in self.cpu_caps_khz else max(self.cpu_caps_khz) * 1000.0
+        floor_hz = None  # type: Optional[float]
+        floors = [khz for khz in self.cpu_floors_khz if khz > 0]
+        if floors:
+            floor_hz = min(floors) * 1000.0
         cores = sum(self.online_flags) if self.online_flags else None
-        return PowerMode(self.mode_id, self.name, cap_hz, cores)
+        return PowerMode(self.mode_id, self.name, cap_hz, cores, self.tpc_pg_mask, floor_hz, self.other_clocks)
 
 
 def _is_cpu_clock(param, declared):
@@ -138,17 +177,34 @@ def parse_nvpmodel_conf(text, source='<text>'):
             declared[section][1].append(words[1])
     # Mode lines are interpreted after the whole file: PARAM blocks may come after the modes using them.
     for number, builder, (param, argument, value) in mode_lines:
-        where = '%s:%d' % (source, number)
-        if param == 'CPU_ONLINE':
-            builder.online_flags.append(_parse_int(value, where, 'CPU_ONLINE %s' % argument) != 0)
-        elif argument == 'MAX_FREQ' and _is_cpu_clock(param, declared):
-            khz = _parse_int(value, where, '%s MAX_FREQ' % param)
-            if khz < -1 or khz == 0:
-                raise NvpModelError('%s: %s MAX_FREQ %s: must be a frequency in kHz or -1' % (where, param, value))
-            builder.cpu_caps_khz.append(khz)
+        _mode_line(builder, param, argument, value, '%s:%d' % (source, number), declared)
     if not builders:
         raise NvpModelError('%s: no < POWER_MODEL ID=.. NAME=.. > block' % source)
     return [builder.build() for builder in builders], default_id
+
+
+def _mode_line(builder, param, argument, value, where, declared):
+    # type: (_ModeBuilder, str, str, str, str, Dict[str, Tuple[str, List[str]]]) -> None
+    if param == 'CPU_ONLINE':
+        builder.online_flags.append(_parse_int(value, where, 'CPU_ONLINE %s' % argument) != 0)
+    elif param == 'TPC_POWER_GATING' and argument == 'TPC_PG_MASK':
+        builder.tpc_pg_mask = _parse_int(value, where, 'TPC_POWER_GATING TPC_PG_MASK')
+    elif argument in ('MAX_FREQ', 'MIN_FREQ') and _is_cpu_clock(param, declared):
+        khz = _parse_int(value, where, '%s %s' % (param, argument))
+        if khz < -1:
+            raise NvpModelError('%s: %s %s %s: must be a frequency in kHz or -1' % (where, param, argument, value))
+        if argument == 'MIN_FREQ':
+            builder.cpu_floors_khz.append(khz)
+        elif khz == 0:
+            # Not a cap nvpmodel can apply: that one line is left out, not the whole conf.
+            LOG.warning('%s: %s MAX_FREQ 0 is not a CPU cap; line ignored', where, param)
+        else:
+            builder.cpu_caps_khz.append(-1 if khz >= _INT_MAX_KHZ else khz)
+    elif argument in ('MAX_FREQ', 'MIN_FREQ'):
+        try:
+            builder.other_clocks['%s %s' % (param, argument)] = int(value)
+        except ValueError:
+            LOG.warning('%s: %s %s %r is not a number; line ignored', where, param, argument, value)
 
 
 def _mode_builder(attributes, where, builders):
@@ -199,18 +255,46 @@ class NvpModel(object):
         modes, self.default_mode_id = load_nvpmodel_conf(conf_path)
         self.modes = {mode.mode_id: mode for mode in modes}  # type: Dict[int, PowerMode]
         self._table_hz = self._read_table(cpufreq_root)
+        self._initial = None  # type: Optional[NvpModeState]
+        self.reboot_modes = self._modes_needing_reboot()  # type: List[int]
         if mode_for_f_hz:
             self._choices = self._explicit_choices(mode_for_f_hz)
         else:
             self._choices = self._derived_choices()
+        self._choices = [(f_hz, mode_id) for f_hz, mode_id in self._choices if mode_id not in self.reboot_modes]
         if not self._choices:
             raise NvpModelError('%s: no mode with a usable CPU cap to set frequencies with (give mode_for_f_hz, '
-                                'or a readable cpufreq root to resolve uncapped modes)' % conf_path)
-        self._initial = None  # type: Optional[NvpModeState]
+                                'or a readable cpufreq root to resolve uncapped modes; modes needing a reboot: %s)'
+                                % (conf_path, self.reboot_modes or 'none'))
 
     def __repr__(self):
         return 'NvpModel(%r, command=%r, choices=%s)' % (
             self.conf_path, self.command, ['%.4g GHz: %d' % (f / 1e9, m) for f, m in self._choices])
+
+    def _modes_needing_reboot(self):
+        # type: () -> List[int]
+        """Modes whose TPC_PG_MASK differs from the current mode's: nvpmodel asks for a reboot to enter
+        them, so they are left out (named in the log). Only asked of nvpmodel when the masks differ."""
+        masks = set(mode.tpc_pg_mask for mode in self.modes.values() if mode.tpc_pg_mask is not None)
+        if len(masks) < 2:
+            return []
+        try:
+            current = self.query()
+        except NvpModelError as error:
+            LOG.warning('nvpmodel: the current mode is unknown (%s); modes needing a reboot are found when '
+                        'nvpmodel asks for one', error)
+            return []
+        mode = self.modes.get(current.mode_id)
+        if mode is None or mode.tpc_pg_mask is None:
+            return []
+        excluded = sorted(other.mode_id for other in self.modes.values()
+                          if other.tpc_pg_mask is not None and other.tpc_pg_mask != mode.tpc_pg_mask)
+        if excluded:
+            LOG.warning('nvpmodel: modes %s are not used: their TPC_PG_MASK differs from mode %d %s\'s (%d), so '
+                        'nvpmodel would ask for a reboot to enter them', ', '.join(
+                            '%d %s' % (mode_id, self.modes[mode_id].name) for mode_id in excluded),
+                        mode.mode_id, mode.name, mode.tpc_pg_mask)
+        return excluded
 
     @staticmethod
     def _read_table(cpufreq_root):
@@ -327,6 +411,10 @@ class NvpModel(object):
         except OSError as error:
             raise NvpModelError('%s: cannot run: %s' % (shown, error.strerror or error))
         output = completed.stdout or ''
+        if _REBOOT_PROMPT.search(output):
+            raise NvpModelError('%s: failed: nvpmodel asks for a reboot to enter this mode (declined, stdin is '
+                                'closed): %s' % (shown, ' / '.join(line.strip() for line in output.splitlines()
+                                                                   if line.strip())))
         if completed.returncode != 0 or 'NVPM ERROR' in output:
             raise NvpModelError('%s: failed (exit status %d): %s' % (
                 shown, completed.returncode, output.strip() or '<no output>'))
@@ -355,9 +443,13 @@ class NvpModel(object):
         """Run nvpmodel -m mode_id (and, with verify, check with -q that it took)."""
         if mode_id not in self.modes:
             raise NvpModelError('nvpmodel mode %r is not in %s (modes: %s)' % (mode_id, self.conf_path, sorted(self.modes)))
+        if mode_id in self.reboot_modes:
+            raise NvpModelError('nvpmodel mode %d %s: needs a reboot from the current mode (its TPC_PG_MASK '
+                                'differs); not switched' % (mode_id, self.modes[mode_id].name))
         if self._initial is None:
             self._initial = self.query()
-        self._run(['-m', str(int(mode_id))])
+        # -f: nvpmodel applies the conf it is given; without it, its own default file.
+        self._run(['-m', str(int(mode_id)), '-f', self.conf_path])
         if self.verify:
             state = self.query()
             if state.mode_id != mode_id:

@@ -312,7 +312,7 @@ class TestNvpmodel(unittest.TestCase):
             status = world.wait_decision('n1')
             mode = 3 if status.f_hz <= 1200000000.0 else 0  # the mode with the smallest cap >= f
             fx.wait_for(lambda: fs.fake_nvpmodel_mode(script) == mode, 10.0, 'nvpmodel -m %d' % mode)
-            self.assertIn(['-m', str(mode)], fs.fake_nvpmodel_calls(script))
+            self.assertIn(['-m', str(mode), '-f', conf], fs.fake_nvpmodel_calls(script))
             world.node.signal(signal.SIGINT)
             self.assertEqual(world.node.wait(15.0), 0, world.node.output())
             self.assertEqual(fs.fake_nvpmodel_mode(script), 2, 'the mode found at start')

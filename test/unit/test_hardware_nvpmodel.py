@@ -174,8 +174,8 @@ def test_set_frequency_switches_mode_and_restore_switches_back(rig):
     assert nvp.set_frequency(1.0e9) == 1190.4e6
     nvp.restore()
     assert fs.fake_nvpmodel_mode(script) == 0
-    assert ['-m', '5'] in fs.fake_nvpmodel_calls(script)
-    assert fs.fake_nvpmodel_calls(script)[-2:] == [['-m', '0'], ['-q']]    # restore, then its check
+    assert ['-m', '5', '-f', conf] in fs.fake_nvpmodel_calls(script)     # -f: the conf that was parsed
+    assert fs.fake_nvpmodel_calls(script)[-2:] == [['-m', '0', '-f', conf], ['-q']]    # restore, then its check
 
 
 def test_snapshot_and_restore_an_explicit_state(rig):
@@ -200,7 +200,7 @@ def test_nvpm_error_with_exit_status_zero_is_an_error(rig):
     _, conf, script = rig
     nvp = NvpModel(conf, command=script)
     fs.set_fake_nvpmodel_behaviour(script, 'nvpm_error')
-    with pytest.raises(NvpModelError, match='-m 3: failed .*NVPM ERROR'):
+    with pytest.raises(NvpModelError, match='-m 3 -f .*: failed .*NVPM ERROR'):
         nvp.set_frequency(1.1e9)
     assert fs.fake_nvpmodel_mode(script) == 0
 
@@ -247,3 +247,140 @@ def test_unknown_mode_is_rejected_without_running_nvpmodel(rig):
     with pytest.raises(NvpModelError, match='mode 42 is not in'):
         NvpModel(conf, command=script).set_mode(42)
     assert fs.fake_nvpmodel_calls(script) == []
+
+
+# ---------------------------------------------------------------------- modes that need a reboot
+# Trimmed from the AGX Xavier's nvpmodel_t194.conf as `nvpmodel -p --verbose` prints it (jetson_stats
+# tests/nvpmodel, show_verbose_xavier): MODE_10W gates GPU TPCs (TPC_PG_MASK 5), the other modes 0.
+XAVIER_TPC_CONF = """
+< PARAM TYPE=FILE NAME=TPC_POWER_GATING >
+TPC_PG_MASK /sys/devices/gpu.0/tpc_pg_mask
+< PARAM TYPE=CLOCK NAME=CPU_DENVER_0 >
+MAX_FREQ /sys/devices/system/cpu/cpu0/cpufreq/scaling_max_freq
+< POWER_MODEL ID=0 NAME=MAXN >
+CPU_ONLINE CORE_0 1
+CPU_ONLINE CORE_1 1
+TPC_POWER_GATING TPC_PG_MASK 0
+CPU_DENVER_0 MIN_FREQ 1200000
+CPU_DENVER_0 MAX_FREQ 2147483647
+GPU MAX_FREQ 2147483647
+EMC MAX_FREQ 0
+< POWER_MODEL ID=1 NAME=MODE_10W >
+CPU_ONLINE CORE_0 1
+CPU_ONLINE CORE_1 0
+TPC_POWER_GATING TPC_PG_MASK 5
+CPU_DENVER_0 MIN_FREQ 1200000
+CPU_DENVER_0 MAX_FREQ 1200000
+GPU MAX_FREQ 520000000
+EMC MAX_FREQ 1065600000
+< POWER_MODEL ID=2 NAME=MODE_15W >
+CPU_ONLINE CORE_0 1
+CPU_ONLINE CORE_1 1
+TPC_POWER_GATING TPC_PG_MASK 0
+CPU_DENVER_0 MIN_FREQ 1200000
+CPU_DENVER_0 MAX_FREQ 1200000
+GPU MAX_FREQ 670000000
+EMC MAX_FREQ 1331200000
+< POWER_MODEL ID=6 NAME=MODE_30W_2CORE >
+CPU_ONLINE CORE_0 1
+CPU_ONLINE CORE_1 0
+TPC_POWER_GATING TPC_PG_MASK 0
+CPU_DENVER_0 MIN_FREQ 1200000
+CPU_DENVER_0 MAX_FREQ 2100000
+< PM_CONFIG DEFAULT=2 >
+"""
+REBOOT_PROMPT = ('NVPM WARN: Reboot required for changing to this power mode: 1\n'
+                 'NVPM WARN: DO YOU WANT TO REBOOT NOW? enter YES/yes to confirm:\n')
+
+
+@pytest.fixture
+def tpc_rig(tmp_path):
+    cpu_root = fs.make_xavier_cpufreq_tree(str(tmp_path / 'sys'))
+    conf = str(tmp_path / 'nvpmodel_t194.conf')
+    with open(conf, 'w') as handle:
+        handle.write(XAVIER_TPC_CONF)
+    script = fs.make_fake_nvpmodel(str(tmp_path / 'bin'), conf, cpu_root=cpu_root, initial_mode=2)
+    return cpu_root, conf, script
+
+
+def test_the_tpc_mask_and_the_other_clocks_are_parsed_per_mode():
+    modes, _ = modes_by_id(XAVIER_TPC_CONF)
+    assert [modes[i].tpc_pg_mask for i in (0, 1, 2, 6)] == [0, 5, 0, 0]
+    assert modes[0].cpu_max_freq_hz == float('inf')          # 2147483647 is -1 as nvpmodel -p prints it
+    assert modes[1].cpu_min_freq_hz == 1.2e9 and modes[1].online_cores == 1
+    assert modes[1].other_clocks == {'GPU MAX_FREQ': 520000000, 'EMC MAX_FREQ': 1065600000}
+    assert 'TPC mask 5' in modes[1].describe() and '1 cores online' in modes[1].describe()
+
+
+def test_modes_with_another_tpc_mask_are_left_out_and_named(tpc_rig, caplog):
+    cpu_root, conf, script = tpc_rig
+    nvp = NvpModel(conf, command=script, cpufreq_root=cpu_root)
+    assert nvp.reboot_modes == [1]
+    assert 'modes 1 MODE_10W are not used' in caplog.text
+    assert 1 not in [mode_id for _, mode_id in nvp._choices]
+    assert nvp.mode_for(1.1e9)[0] == 2
+    with pytest.raises(NvpModelError, match='mode 1 MODE_10W: needs a reboot'):
+        nvp.set_mode(1)
+    assert ['-m', '1', '-f', conf] not in fs.fake_nvpmodel_calls(script)
+
+
+def test_an_explicit_mapping_to_a_reboot_mode_is_left_out(tpc_rig):
+    cpu_root, conf, script = tpc_rig
+    nvp = NvpModel(conf, command=script, cpufreq_root=cpu_root, mode_for_f_hz={1.19e9: 1, 2.1e9: 6})
+    assert nvp.available_frequencies_hz() == [2.1e9]
+    with pytest.raises(NvpModelError, match='modes needing a reboot: \\[1\\]'):
+        NvpModel(conf, command=script, cpufreq_root=cpu_root, mode_for_f_hz={1.19e9: 1})
+
+
+def test_equal_masks_need_no_query_at_start(rig):
+    _, conf, script = rig
+    NvpModel(conf, command=script)
+    assert fs.fake_nvpmodel_calls(script) == []
+
+
+@pytest.mark.parametrize('status', [0, 1])
+def test_a_reboot_prompt_is_a_failed_write_whatever_the_exit_status(tmp_path, status):
+    conf = str(tmp_path / 'nvpmodel.conf')
+    with open(conf, 'w') as handle:
+        handle.write(fs.xavier_nvpmodel_conf())
+    command = scripted_command(tmp_path, REBOOT_PROMPT, status=status)
+    nvp = NvpModel(conf, command=command, cpufreq_root=None, verify=False)
+    nvp._initial = NvpModeState(2, 'MODE_15W')
+    with pytest.raises(NvpModelError, match='asks for a reboot.*Reboot required for changing to this power mode'):
+        nvp.set_mode(1)
+    with pytest.raises(NvpModelError, match='asks for a reboot'):
+        nvp.restore()
+
+
+def test_the_prompt_is_never_answered_stdin_is_closed(tmp_path):
+    conf = str(tmp_path / 'nvpmodel.conf')
+    with open(conf, 'w') as handle:
+        handle.write(fs.xavier_nvpmodel_conf())
+    path = str(tmp_path / 'nvpmodel_prompting')
+    with open(path, 'w') as handle:   # prints the prompt, then switches only if it reads YES
+        handle.write('#!%s\nimport sys\nsys.stdout.write(%r)\nsys.stdout.flush()\n'
+                     'answer = sys.stdin.readline()\nopen(%r, "w").write(answer or "<eof>")\n'
+                     % (sys.executable, REBOOT_PROMPT, str(tmp_path / 'answer')))
+    os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR)
+    nvp = NvpModel(conf, command=path, cpufreq_root=None, verify=False, timeout_s=5.0)
+    nvp._initial = NvpModeState(2, 'MODE_15W')
+    with pytest.raises(NvpModelError, match='asks for a reboot'):
+        nvp.set_mode(1)
+    assert open(str(tmp_path / 'answer')).read() == '<eof>'
+
+
+def test_a_non_default_conf_is_passed_with_f(tpc_rig):
+    cpu_root, conf, script = tpc_rig
+    NvpModel(conf, command=script, cpufreq_root=cpu_root).set_mode(6)
+    assert ['-m', '6', '-f', conf] in fs.fake_nvpmodel_calls(script)
+    assert fs.fake_nvpmodel_mode(script) == 6
+
+
+def test_one_cpu_line_with_max_freq_0_is_ignored_not_fatal(caplog):
+    text = XAVIER_TPC_CONF.replace('CPU_DENVER_0 MAX_FREQ 2100000',
+                                   'CPU_DENVER_0 MAX_FREQ 2100000\nCPU_DENVER_1 MAX_FREQ 0')
+    modes, _ = modes_by_id(text)
+    assert modes[6].cpu_max_freq_hz == 2.1e9
+    assert 'CPU_DENVER_1 MAX_FREQ 0 is not a CPU cap; line ignored' in caplog.text
+    only_zero, _ = modes_by_id('< POWER_MODEL ID=0 NAME=A >\nCPU_DENVER_0 MAX_FREQ 0\n')
+    assert only_zero[0].cpu_max_freq_hz is None
