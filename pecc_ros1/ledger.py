@@ -15,7 +15,7 @@ LOG = logging.getLogger(__name__)
 
 
 class LedgerError(ValueError):
-    """A ledger file with a broken line before its last one; the message names the file and line."""
+    """A ledger that cannot be read, or a broken line before its last one: FILE:LINE: what."""
 
 
 class TaskLedger(object):
@@ -60,18 +60,40 @@ def json_safe(value):
 
 def read_ledger(path):
     # type: (str) -> List[Dict]
-    """All records of a ledger; a truncated last line (a crash mid-write) is skipped with a warning."""
-    with io.open(path, 'r', encoding='utf-8') as stream:
-        lines = stream.read().split(u'\n')
+    """All records of a ledger (JSON objects, one a line); a cut last line (a crash mid-write) is skipped
+    with a warning. LedgerError (FILE:LINE: what) for a file that cannot be read or a bad line before
+    the last."""
+    try:
+        with io.open(path, 'rb') as stream:
+            lines = stream.read().split(b'\n')
+    except (IOError, OSError) as error:
+        raise LedgerError('%s: cannot read the ledger: %s' % (path, error.strerror or error))
     records = []
     for number, line in enumerate(lines, start=1):
         if not line.strip():
             continue
         try:
-            records.append(json.loads(line))
-        except ValueError:
-            if number == len(lines) or all(not rest.strip() for rest in lines[number:]):
-                LOG.warning('ledger %s: line %d is truncated (a crash mid-write?), skipped', path, number)
+            records.append(_record(line))
+        except ValueError as error:
+            if all(not rest.strip() for rest in lines[number:]):
+                LOG.warning('ledger %s: line %d is cut or broken (a crash mid-write?), skipped: %s',
+                            path, number, error)
                 continue
-            raise LedgerError('%s: line %d is not valid JSON' % (path, number))
+            raise LedgerError('%s:%d: %s' % (path, number, error))
     return records
+
+
+def _record(line):
+    # type: (bytes) -> Dict
+    """One ledger line as its JSON object; ValueError saying what is wrong with it."""
+    try:
+        record = json.loads(line.decode('utf-8'))
+    except UnicodeDecodeError as error:
+        raise ValueError('not UTF-8 text (byte 0x%02x at column %d)' % (line[error.start], error.start + 1))
+    except RecursionError:
+        raise ValueError('JSON nested too deep')
+    except ValueError as error:
+        raise ValueError('not valid JSON: %s' % error)
+    if not isinstance(record, dict):
+        raise ValueError('not a JSON object (a task record), got %s' % type(record).__name__)
+    return record

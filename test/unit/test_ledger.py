@@ -28,7 +28,7 @@ def test_broken_line_in_the_middle_is_an_error_naming_file_and_line(tmp_path):
         stream.write('{"a": 1}\nnot json\n{"b": 2}\n')
     with pytest.raises(LedgerError) as caught:
         read_ledger(path)
-    assert path in str(caught.value) and 'line 2' in str(caught.value)
+    assert str(caught.value).startswith('%s:2: not valid JSON' % path)
 
 
 def test_failed_write_keeps_the_record_for_the_next_try(tmp_path):
