@@ -7,9 +7,10 @@ the Xavier's 16 Carmel frequencies x 0.40..2.40 m/s. Its J/m spans 23.95 (the EE
 """
 import numpy as np
 
+from pecc_ros1.pair_grid import PAPER_F_HZ
 from pecc_ros1.profile import Profile
 
-XAVIER_F_HZ = np.arange(1113600, 2265601, 76800) * 1e3
+XAVIER_F_HZ = np.array(PAPER_F_HZ)
 SPEED_CAPS_MPS = np.round(np.arange(0.40, 2.4001, 0.04), 2)
 
 

@@ -11,10 +11,11 @@ import os
 
 from pecc_ros1.models.mlp import MlpModel
 from pecc_ros1.models.table import MODEL_FILES, REPORT_FILE
+from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
 
-# The Xavier's 16 Carmel frequencies 1113600..2265600 kHz, profiled at 0.4..2.4 m/s.
-PROFILED_F_HZ = [(1113600 + 76800 * step) * 1e3 for step in range(16)]
-PROFILED_S_MPS = [0.4, 0.8, 1.2, 1.6, 2.0, 2.4]
+# The paper's grid: the Xavier's 16 Carmel frequencies 1113600..2265600 kHz, profiled at 0.4..2.4 m/s.
+PROFILED_F_HZ = list(PAPER_F_HZ)
+PROFILED_S_MPS = list(PAPER_S_MPS)
 F_RANGE_HZ = [PROFILED_F_HZ[0], PROFILED_F_HZ[-1]]
 S_RANGE_MPS = [PROFILED_S_MPS[0], PROFILED_S_MPS[-1]]
 NORMALISATION = dict(input_offset=(1.69e9, 1.4), input_scale=(3.5e8, 0.6))

@@ -27,8 +27,8 @@ import numpy as np
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked
+from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ, PAPER_S_RANGE_MPS
 from pecc_ros1.profile import Profile
-from pecc_ros1.profiling.grid import F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ
 
 LOGGER = logging.getLogger(__name__)
 
@@ -39,13 +39,10 @@ REQUIRED_TARGETS = ('power_w', 'rd_m')
 REPORT_FILE = 'training_report.json'
 PROFILE_FILE = 'profile.csv'
 UNITS = {'power_w': 'W', 'rd_m': 'm', 'avg_speed_mps': 'm/s'}
-DEFAULT_S_MIN_MPS = 0.4
-DEFAULT_S_MAX_MPS = 2.4
+DEFAULT_S_MIN_MPS, DEFAULT_S_MAX_MPS = PAPER_S_RANGE_MPS
 DEFAULT_S_STEP_MPS = 0.04
 POWER_FLOOR_W = 1e-3
 SPEED_FLOOR_MPS = 1e-3
-# A robot frequency counts as inside the profiled range within this (sysfs is in kHz).
-F_MATCH_TOLERANCE_HZ = 500.0
 
 # What provenance_lines() and the frequency choice read from training_report.json, checked at load.
 _NUMBER = 'a number'

@@ -14,11 +14,11 @@ import sys
 import time
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
+from pecc_ros1.pair_grid import F_WINDOW_HZ
 from pecc_ros1.profile import Profile
 from pecc_ros1.progress import format_seconds
-from pecc_ros1.profiling.grid import (DEFAULT_RUNS, DEFAULT_S_MAX_LIST_MPS, F_WINDOW_HZ, ORDERS,
-                                      check_against_available, frequencies_in_window, parse_frequencies,
-                                      parse_speeds, sweep_plan)
+from pecc_ros1.profiling.grid import (DEFAULT_RUNS, DEFAULT_S_MAX_LIST_MPS, ORDERS, check_against_available,
+                                      frequencies_in_window, parse_frequencies, parse_speeds, sweep_plan)
 from pecc_ros1.profiling.sim_backend import DEFAULT_SIM_ROUTE, SimSweepBackend
 from pecc_ros1.profiling.sweep import BackendError, SweepError, run_sweep
 from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, run_key

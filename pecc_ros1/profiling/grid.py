@@ -10,17 +10,13 @@ import math
 import zlib
 from typing import List, Optional, Sequence, Tuple
 
+from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ, PAPER_S_MPS
 from pecc_ros1.profiling.sweep import SweepError, SweepPoint
 from pecc_ros1.profiling.sweep_log import run_key
 
-F_WINDOW_HZ = (1.11e9, 2.27e9)
-DEFAULT_S_MAX_LIST_MPS = (0.4, 0.8, 1.2, 1.6, 2.0, 2.4)
+DEFAULT_S_MAX_LIST_MPS = PAPER_S_MPS
 DEFAULT_RUNS = 5
 ORDERS = ('run', 'pair')
-# Below this a value given as a frequency in Hz is surely kHz (sysfs), MHz or GHz.
-MIN_PLAUSIBLE_F_HZ = 1e7
-# An explicit frequency matches an available one within this (sysfs is in kHz).
-F_MATCH_TOLERANCE_HZ = 500.0
 
 
 def frequencies_in_window(available_hz, window_hz=F_WINDOW_HZ):

@@ -1,7 +1,8 @@
 """Profiling the simulator over an (f, s_max) grid, in-process: the first step of the shipped reference
 profile (profile the sim -> train the models -> lookup table).
 
-profile_grid() drives the profiling route once per (f, s_max, seed) at that fixed pair; mean_by_pair()
+profile_grid() drives the profiling route once per (f, s_max, seed) at that fixed pair (by default over
+the paper's grid, pecc_ros1.pair_grid); mean_by_pair()
 averages the runs of each pair (as the paper averages 5 runs per pair); to_profile() turns the averages
 into a pecc_ros1.profile.Profile (power_w, rd_m, and avg_speed_mps / latency_mean_s as extra columns).
 """
@@ -9,14 +10,12 @@ import collections
 import math
 from typing import Dict, List, Optional, Sequence, Tuple, Union
 
+from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
 from pecc_ros1.profile import Profile
 from pecc_ros1.sim.params import SimParams
 from pecc_ros1.sim.routes import Route
 from pecc_ros1.sim.run import RunSummary, run_fixed_pair
 
-# The paper's grid: the 16 Xavier frequencies 1113.6 ... 2265.6 MHz (steps of 76.8 MHz) x 0.4 ... 2.4 m/s.
-PAPER_F_HZ = tuple((1113600 + 76800 * step) * 1e3 for step in range(16))
-PAPER_S_MPS = (0.4, 0.8, 1.2, 1.6, 2.0, 2.4)
 PAPER_RUNS_PER_PAIR = 5
 PROFILING_ROUTE = 'profiling'
 

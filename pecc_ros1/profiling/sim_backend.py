@@ -1,11 +1,11 @@
 """The sweep's sim backend: the simulated AGR in process, one pecc_ros1.sim run per (pair, run index)."""
 from typing import Any, Dict, List, Optional, Sequence
 
+from pecc_ros1.pair_grid import XAVIER_CARMEL_FREQUENCIES_KHZ
 from pecc_ros1.profiling.grid import run_seed
 from pecc_ros1.profiling.sweep import SweepError
 from pecc_ros1.sim import compute, routes
 from pecc_ros1.sim.run import run_fixed_pair, sweep_row
-from pecc_ros1.testing.fake_sysfs import XAVIER_CARMEL_FREQUENCIES_KHZ
 
 DEFAULT_SIM_ROUTE = 'profiling'
 

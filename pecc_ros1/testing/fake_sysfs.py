@@ -15,9 +15,8 @@ import sys
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 from pecc_ros1.hardware.cpufreq import cpu_root_of
+from pecc_ros1.pair_grid import XAVIER_CARMEL_FREQUENCIES_KHZ
 
-# Jetson AGX Xavier Carmel cpufreq table [kHz] (REFERENCE.md section 4): 29 steps of 76.8 MHz.
-XAVIER_CARMEL_FREQUENCIES_KHZ = tuple(115200 + 76800 * step for step in range(29))
 XAVIER_POLICY_CPUS = {0: (0, 1), 2: (2, 3), 4: (4, 5), 6: (6, 7)}
 XAVIER_GOVERNORS = ('interactive', 'conservative', 'ondemand', 'userspace', 'powersave', 'performance',
                     'schedutil')

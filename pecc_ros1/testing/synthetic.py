@@ -10,11 +10,9 @@ from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
+from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
 from pecc_ros1.profiling.sweep_log import rail_column
 
-# The paper's profiling grid: Xavier frequencies 1113600..2265600 kHz (16 steps), s_max 0.4..2.4 m/s.
-PAPER_F_HZ = [1113600e3 + 76800e3 * k for k in range(16)]
-PAPER_S_MAX_MPS = [0.4, 0.8, 1.2, 1.6, 2.0, 2.4]
 ROUTE_DISTANCE_M = 20.0
 
 
@@ -51,7 +49,7 @@ def synthetic_runs(f_hz_list=None, s_list_mps=None, runs_per_pair=5, noise=0.02,
     random = np.random.RandomState(seed)
     records = []
     for f_hz in (PAPER_F_HZ if f_hz_list is None else f_hz_list):
-        for s_max in (PAPER_S_MAX_MPS if s_list_mps is None else s_list_mps):
+        for s_max in (PAPER_S_MPS if s_list_mps is None else s_list_mps):
             for run in range(runs_per_pair):
                 records.append(_record(float(f_hz), float(s_max), run, random, noise, rails,
                                        random.uniform() < failed_fraction))

@@ -21,13 +21,6 @@ def cpu_root(tmp_path):
     return fs.make_xavier_cpufreq_tree(str(tmp_path))
 
 
-def test_carmel_table_matches_the_reference():
-    table = fs.XAVIER_CARMEL_FREQUENCIES_KHZ
-    assert len(table) == 29 and table[0] == 115200 and table[-1] == 2265600
-    assert all(b - a == 76800 for a, b in zip(table, table[1:]))
-    assert table.index(1113600) == 13 and len(table[13:]) == 16     # the paper's 16 steps 1.11-2.26 GHz
-
-
 def test_xavier_tree_layout(tmp_path):
     cpu_root = fs.make_xavier_cpufreq_tree(str(tmp_path))
     assert cpu_root == os.path.join(str(tmp_path), 'devices', 'system', 'cpu')

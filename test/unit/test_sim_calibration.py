@@ -10,7 +10,8 @@ travel times RS 86.97 s, PT 101.37 s, QU 114.08 s at RD 0.5 m.
 import numpy as np
 import pytest
 
-from pecc_ros1.profiling.reference import PAPER_F_HZ, PAPER_S_MPS, mean_by_pair, profile_grid
+from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
+from pecc_ros1.profiling.reference import mean_by_pair, profile_grid
 from pecc_ros1.sim.run import run_fixed_pair
 
 F_LOW_HZ, F_HIGH_HZ = PAPER_F_HZ[0], PAPER_F_HZ[-1]

@@ -6,7 +6,8 @@ from pecc_ros1.profiling import sweep_log
 from pecc_ros1.run_stats import weighted_percentile
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.physics import AgrSim
-from pecc_ros1.profiling.reference import PAPER_F_HZ, PAPER_S_MPS, mean_by_pair, profile_grid, to_profile
+from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
+from pecc_ros1.profiling.reference import mean_by_pair, profile_grid, to_profile
 from pecc_ros1.sim.run import run_fixed_pair, summarize, sweep_row
 
 

@@ -38,6 +38,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
+from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ
 from pecc_ros1.profiling import cli as profiling_cli
 from pecc_ros1.profiling.goals import RouteGoals, load_route_goals
 from pecc_ros1.profiling.recorder import RunRecorder
@@ -51,7 +52,6 @@ NODE_NAME = 'profile_sweep'
 STATE_NAMES = dict((getattr(GoalStatus, name), name) for name in (
     'PENDING', 'ACTIVE', 'PREEMPTED', 'SUCCEEDED', 'ABORTED', 'REJECTED', 'PREEMPTING', 'RECALLING', 'RECALLED',
     'LOST'))
-F_APPLIED_TOLERANCE_HZ = 500.0
 CAP_APPLIED_TOLERANCE_MPS = 1e-3
 TOTAL_RAIL = 'total'  # ina_publisher's sum of the rails: not a rail of its own
 
@@ -218,7 +218,7 @@ class RosSweepBackend(object):
             raise BackendError('cannot set the CPU frequency %.4g GHz: %s' % (
                 f_hz / 1e9, self.frequency_actuator.disabled_reason or 'no answer within %.0f s' % self.actuator_timeout_s))
         applied_f_hz = self.frequency_actuator.applied_f_hz
-        if applied_f_hz is None or abs(applied_f_hz - f_hz) > F_APPLIED_TOLERANCE_HZ:
+        if applied_f_hz is None or abs(applied_f_hz - f_hz) > F_MATCH_TOLERANCE_HZ:
             raise BackendError('asked for %.0f Hz, the CPU runs at %r Hz: not an available frequency?'
                                % (f_hz, applied_f_hz))
         if not self.speed_actuator.wait_synced(self.actuator_timeout_s):
