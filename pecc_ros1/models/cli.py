@@ -23,7 +23,7 @@ from typing import Any, Dict, List, Optional, Sequence
 from pecc_ros1.models import table
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, resolve_model_class
 from pecc_ros1.profile import ProfileError
-from pecc_ros1.profiling.sweep_log import SweepLogError, read_runs
+from pecc_ros1.sweep_log import SweepLogError, read_runs
 
 # target -> option naming its class (the files: table.MODEL_FILES)
 CLASS_OPTIONS = (('power_w', 'power_model_class'), ('rd_m', 'rd_model_class'),
@@ -40,7 +40,7 @@ def build_parser():
     parser = argparse.ArgumentParser(
         prog='train_models', description='Train the power, reaction-distance (and average-speed) models on a '
         'profiling sweep log and write the F x S lookup table (profile.csv).')
-    parser.add_argument('--runs', required=True, help='the sweep log (CSV, see pecc_ros1.profiling.sweep_log)')
+    parser.add_argument('--runs', required=True, help='the sweep log (CSV, see pecc_ros1.sweep_log)')
     parser.add_argument('--out-dir', required=True, help='directory for the models, profile.csv and plots')
     frequencies = parser.add_mutually_exclusive_group()
     frequencies.add_argument('--f-hz', help='the table\'s frequencies F, comma-separated, in Hz '

@@ -21,7 +21,7 @@ from pecc_ros1.profiling.grid import (DEFAULT_RUNS, DEFAULT_S_MAX_LIST_MPS, ORDE
                                       frequencies_in_window, parse_frequencies, parse_speeds, sweep_plan)
 from pecc_ros1.profiling.sim_backend import DEFAULT_SIM_ROUTE, SimSweepBackend
 from pecc_ros1.profiling.sweep import BackendError, SweepError, run_sweep
-from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, run_key
+from pecc_ros1.sweep_log import SweepLog, SweepLogError, run_key
 
 
 def requested_backend(argv):

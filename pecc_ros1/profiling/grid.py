@@ -10,13 +10,14 @@ import math
 import zlib
 from typing import List, Optional, Sequence, Tuple
 
-from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ, PAPER_S_MPS
+from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MAX_SPEED_CAPS, MIN_PLAUSIBLE_F_HZ, PAPER_S_MPS
 from pecc_ros1.profiling.sweep import SweepError, SweepPoint
-from pecc_ros1.profiling.sweep_log import run_key
+from pecc_ros1.sweep_log import run_key
 
 DEFAULT_S_MAX_LIST_MPS = PAPER_S_MPS
 DEFAULT_RUNS = 5
 ORDERS = ('run', 'pair')
+MAX_SWEEP_RUNS = 100000  # the paper drove 480; 100 000 runs of >= 10 s each is more than eleven days
 
 
 def frequencies_in_window(available_hz, window_hz=F_WINDOW_HZ):
@@ -64,6 +65,9 @@ def speed_range(start_mps, stop_mps, step_mps):
         raise SweepError('speed range: need 0 < START <= STOP and STEP > 0, got %g:%g:%g'
                          % (start_mps, stop_mps, step_mps))
     steps = (stop_mps - start_mps) / step_mps
+    if steps + 1 > MAX_SPEED_CAPS:
+        raise SweepError('--s-max-list %g:%g:%g is %.4g speed caps, more than %d: take a larger STEP'
+                         % (start_mps, stop_mps, step_mps, steps + 1, MAX_SPEED_CAPS))
     if abs(steps - round(steps)) > 1e-6:
         raise SweepError('speed range %g..%g m/s is not a whole number of %g m/s steps'
                          % (start_mps, stop_mps, step_mps))
@@ -101,6 +105,11 @@ def sweep_plan(f_hz_list, s_max_list_mps, runs, order='run'):
                          % (len(f_hz_list), len(s_max_list_mps)))
     if int(runs) < 1:
         raise SweepError('--runs must be at least 1, got %r' % runs)
+    planned = len(f_hz_list) * len(s_max_list_mps) * int(runs)
+    if planned > MAX_SWEEP_RUNS:
+        raise SweepError('%d frequencies x %d speed caps x %d runs = %d runs, more than %d (weeks of driving): '
+                         'a smaller grid or fewer --runs' % (len(f_hz_list), len(s_max_list_mps), int(runs), planned,
+                                                             MAX_SWEEP_RUNS))
     if order not in ORDERS:
         raise SweepError('order %r: one of %s' % (order, ', '.join(ORDERS)))
     pairs = [(float(f), float(s)) for f in sorted(f_hz_list) for s in sorted(s_max_list_mps)]

@@ -8,7 +8,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from pecc_ros1.energy import EnergyMeter
 from pecc_ros1.run_stats import percentile, reaction_distance_m, weighted_percentile
-from pecc_ros1.profiling.sweep_log import rail_column
+from pecc_ros1.sweep_log import rail_column
 
 LOGGER = logging.getLogger(__name__)
 

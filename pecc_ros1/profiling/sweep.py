@@ -2,7 +2,7 @@
 
 The loop is ROS-free; a backend runs one route at one pair. A backend is any object with
     run_pair(f_hz, s_max_mps, run_index) -> dict   one run's record: the SweepLog columns (see
-                                                   pecc_ros1.profiling.sweep_log) except f_hz, s_max_mps and run,
+                                                   pecc_ros1.sweep_log) except f_hz, s_max_mps and run,
                                                    which the loop fills in; 'route' defaults to route_name
 and optionally
     route_name                         the route it drives (str; recorded in each row)
@@ -22,7 +22,7 @@ import time
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
 from pecc_ros1.progress import ProgressBar
-from pecc_ros1.profiling.sweep_log import SweepLog, rail_column, run_key
+from pecc_ros1.sweep_log import SweepLog, rail_column, run_key
 
 LOGGER = logging.getLogger(__name__)
 

@@ -62,7 +62,7 @@ def sweep_row(summary, run=None):
     # type: (RunSummary, Optional[int]) -> Dict[str, object]
     """The summary as one profiling-sweep CSV row: f_hz, s_max_mps, run, route, duration_s, distance_m,
     energy_j, power_w, power_<RAIL>_w..., latency_mean_s, latency_p95_s, latency_max_s, avg_speed_mps,
-    rd_m, succeeded (1/0) (pecc_ros1.profiling.sweep_log's columns; run defaults to the seed)."""
+    rd_m, succeeded (1/0) (pecc_ros1.sweep_log's columns; run defaults to the seed)."""
     row = collections.OrderedDict()
     values = summary._asdict()
     for column in SWEEP_COLUMNS:

@@ -11,7 +11,7 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 
 from pecc_ros1.pair_grid import PAPER_F_HZ, PAPER_S_MPS
-from pecc_ros1.profiling.sweep_log import rail_column
+from pecc_ros1.sweep_log import rail_column
 
 ROUTE_DISTANCE_M = 20.0
 
@@ -45,7 +45,7 @@ def rd_m(f_hz, s_max_mps):
 def synthetic_runs(f_hz_list=None, s_list_mps=None, runs_per_pair=5, noise=0.02, seed=0,
                    rails=('VDD_IN', 'MOTORS'), failed_fraction=0.0):
     # type: (Optional[Sequence[float]], Optional[Sequence[float]], int, float, int, Sequence[str], float) -> List[Dict[str, Any]]
-    """Complete sweep-log records (pecc_ros1.profiling.sweep_log columns) for every pair x run."""
+    """Complete sweep-log records (pecc_ros1.sweep_log columns) for every pair x run."""
     random = np.random.RandomState(seed)
     records = []
     for f_hz in (PAPER_F_HZ if f_hz_list is None else f_hz_list):

@@ -21,7 +21,7 @@ from dynamic_reconfigure.client import Client
 from pecc_ros1.profiling import cli, grid, sweep
 from pecc_ros1.testing import fake_sysfs
 from pecc_ros1.ros.tools import sweep_backend
-from pecc_ros1.profiling.sweep_log import SweepLog, read_runs
+from pecc_ros1.sweep_log import SweepLog, read_runs
 
 F_MAX_HZ = 2265.6e6
 F_LOW_HZ = 1113.6e6

@@ -23,7 +23,7 @@ from std_msgs.msg import String
 
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.routes import get_route
-from pecc_ros1.profiling.sweep_log import rail_column, read_runs
+from pecc_ros1.sweep_log import rail_column, read_runs
 import waiting
 
 SIM = '/sim_agr'

@@ -21,7 +21,7 @@ from pecc_ros1.profiling.sim_backend import SimSweepBackend
 from pecc_ros1.ros.robot.ina_publisher import check_rail_topics, topic_name_for
 from pecc_ros1.param_checks import parse_rails
 from pecc_ros1.sim import compute
-from pecc_ros1.profiling.sweep_log import rail_column
+from pecc_ros1.sweep_log import rail_column
 
 PACKAGE = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT_RAILS = os.path.join(PACKAGE, 'config', 'rails_xavier_ina3221_ina260.yaml')

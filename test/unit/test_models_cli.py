@@ -13,7 +13,7 @@ from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, load_model
 from pecc_ros1.models.cli import main
 from pecc_ros1.models.table_cli import main as models_table_main
 from pecc_ros1.profile import Profile
-from pecc_ros1.profiling.sweep_log import SweepLog
+from pecc_ros1.sweep_log import SweepLog
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(REPO, 'scripts', 'train_models')

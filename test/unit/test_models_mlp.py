@@ -136,7 +136,7 @@ def test_the_runtime_path_never_imports_torch(tmp_path):
     script = (
         'import sys\n'
         'from pecc_ros1.models import base, cli, mlp, training\n'
-        'from pecc_ros1.profiling import sweep_log\n'
+        'from pecc_ros1 import sweep_log\n'
         'power = base.load_model("pecc_ros1.models.mlp:MlpModel", %r)\n'
         'rd = base.load_model("pecc_ros1.models.mlp:MlpModel", %r)\n'
         'table = training.lookup_table(power, rd, [1.2e9, 2.0e9], [0.4, 0.8])\n'

@@ -9,7 +9,7 @@ from pecc_ros1.profiling import cli, grid, sweep
 from pecc_ros1.profiling.goals import Pose2D, load_route_goals
 from pecc_ros1.profiling.recorder import RunRecorder
 from pecc_ros1.profiling.sim_backend import SimSweepBackend
-from pecc_ros1.profiling.sweep_log import SweepLog, SweepLogError, read_runs, run_key
+from pecc_ros1.sweep_log import SweepLog, SweepLogError, read_runs, run_key
 
 XAVIER_HZ = [khz * 1000.0 for khz in XAVIER_CARMEL_FREQUENCIES_KHZ]
 

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pecc_ros1.profiling import sweep_log
+from pecc_ros1 import sweep_log
 from pecc_ros1.run_stats import weighted_percentile
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.physics import AgrSim

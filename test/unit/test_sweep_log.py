@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from pecc_ros1.profiling.sweep_log import (SweepLog, SweepLogError, header_for, rail_column, read_runs, run_key)
+from pecc_ros1.sweep_log import (SweepLog, SweepLogError, header_for, rail_column, read_runs, run_key)
 
 
 def record(f_hz=1113600000.0, s_max_mps=0.4, run=0, rails=('CPU', 'MOTORS'), **changes):

@@ -1,5 +1,7 @@
 """The profiling sweep's CSV log: one row per run of the robot (or the simulator) at one (f, s_max) pair.
 
+In the core because two sides share it: pecc_ros1.profiling writes it, train_models (pecc_ros1.models) reads it.
+
 Columns, in this order (the header is the first line)::
 
     f_hz,s_max_mps,run,route,duration_s,distance_m,energy_j,power_w,power_<RAIL>_w...,
