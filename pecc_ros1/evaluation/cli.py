@@ -7,9 +7,13 @@ twins (ros_compare.compare_runs); the comparison goes into summary.json and repo
 ros_runs.csv. That needs the catkin workspace sourced (devel/setup.bash) and is the only part that
 imports ROS: ros_eval is loaded only when the flag is given.
 
+--sim-param NAME=VALUE and --worlds FILE drive the grid in simulated robots other than the profiled one
+(pecc_ros1.evaluation.worlds).
+
 Example: rosrun pecc_ros1 pecc_evaluate --out /tmp/eval --routes PT --seeds 3 --jobs 2
 """
 import argparse
+import collections
 import logging
 import os
 import sys
@@ -17,7 +21,7 @@ import time
 from typing import Callable, Dict, List, Optional, Sequence
 
 from pecc_ros1.evaluation import grid, metrics
-from pecc_ros1.evaluation.report import write_outputs
+from pecc_ros1.evaluation.worlds import WorldError, worlds_from_args, write_outputs
 from pecc_ros1.profile import Profile, ProfileError
 
 LOG = logging.getLogger(__name__)
@@ -82,6 +86,11 @@ def build_parser():
                         'catkin workspace) and report how far they differ from their in-process twins')
     parser.add_argument('--ros-speedup', type=float, default=None,
                         help="sim time speed-up of the ROS runs (default: ros_eval's)")
+    parser.add_argument('--sim-param', action='append', default=[], metavar='NAME=VALUE',
+                        help='set a SimParams field of the simulated robot (repeatable; applies on top of every '
+                        'world); the profile stays the nominal robot\'s')
+    parser.add_argument('--worlds', metavar='FILE', help='YAML of named SimParams sets (config/worlds/*.yaml): '
+                        'the grid runs in each, the report has a section per world')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG plots')
     parser.add_argument('--quiet', action='store_true', help='no progress bars')
     return parser
@@ -110,6 +119,12 @@ def parse(argv=None):
         parser.error('--through-ros: 0 (off) or more setups')
     if args.ros_speedup is not None and not args.ros_speedup > 0.0:
         parser.error('--ros-speedup: a positive factor')
+    try:
+        args.world_list = worlds_from_args(args.worlds, args.sim_param)
+    except WorldError as error:
+        parser.error(str(error))
+    if args.through_ros and any(world.overrides for world in args.world_list):
+        parser.error('--through-ros drives the nominal sim_agr: not with --sim-param or changed --worlds')
     return args, spec
 
 
@@ -166,21 +181,36 @@ def main(argv=None, backend=None, compare_function=None):
         return 2
     started = time.time()
     try:
-        result = grid.run_grid(spec, profile, backend=backend, jobs=args.jobs, progress=not args.quiet)
+        results = grid.run_worlds(spec, profile, _backends(args.world_list, backend), jobs=args.jobs,
+                                  progress=not args.quiet)
     except ValueError as error:
         sys.stderr.write('pecc_evaluate: %s\n' % error)
         return 2
+    result = next(iter(results.values()))
     through_ros = None
     if args.through_ros:
         through_ros = run_through_ros(args, spec, result, compare_function)
-    paths = write_outputs(result, args.out, plots=not args.no_plots, through_ros=through_ros)
+    paths = write_outputs(results, args.out, plots=not args.no_plots, through_ros=through_ros)
     sys.stdout.write('pecc_evaluate: %d runs in %.1f s (grid %.1f s) with %d job(s); wrote %s\n' % (
-        len(result.rows), time.time() - started, result.wall_time_s, args.jobs, ', '.join(paths)))
-    for label, summary in result.summary.items():
-        sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.3f  (%d runs)\n' % (
-            label, summary['mean_rtt'], summary['mean_ebu'], 100 * summary['overrun_rate_feasible'],
-            summary['mean_time_ratio_oracle'], summary['runs']))
+        sum(len(r.rows) for r in results.values()), time.time() - started,
+        sum(r.wall_time_s for r in results.values()), args.jobs, ', '.join(paths)))
+    for name, world_result in results.items():
+        if len(results) > 1:
+            sys.stdout.write('  world %s\n' % name)
+        for label, summary in world_result.summary.items():
+            sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.3f  (%d runs)\n' % (
+                label, summary['mean_rtt'], summary['mean_ebu'], 100 * summary['overrun_rate_feasible'],
+                summary['mean_time_ratio_oracle'], summary['runs']))
     return _report_through_ros(through_ros)
+
+
+def _backends(world_list, backend=None):
+    """{world: backend}: backend (tests' fakes) stands for the nominal world only."""
+    if backend is not None:
+        if len(world_list) > 1 or world_list[0].overrides:
+            raise ValueError('--worlds and --sim-param need the simulator backend')
+        return {world_list[0].name: backend}
+    return collections.OrderedDict((world.name, world.backend()) for world in world_list)
 
 
 def _report_through_ros(through_ros):

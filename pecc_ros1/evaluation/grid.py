@@ -6,9 +6,13 @@ Order of work (each step needs the one before):
 3. per (route, RD_des, budget, seed, controller other than EE): the controller's run.
 EE always runs (budgets and RTT are defined by it), whether or not it is among the controllers shown.
 
-Every run depends only on its own (route, seed, settings, budget): the simulator is seeded by (route,
-seed) and the controller is deterministic, so results do not depend on --jobs or on the order in which
-workers finish. Workers are processes (multiprocessing, fork where available).
+Every run depends only on its own (world, route, seed, settings, budget): the simulator is seeded by
+(route, seed) and the controller is deterministic, so results do not depend on --jobs, on the executor
+or on the order in which workers finish. Workers are local processes (multiprocessing, fork where
+available) or the workers of a dask.distributed cluster (pecc_ros1.evaluation.cluster).
+
+Worlds (pecc_ros1.evaluation.worlds): the same grid driven in several simulated robots with one profile;
+every world gets its own EE runs, budgets and oracle. The runs of all worlds share one executor.
 """
 import collections
 import logging
@@ -16,7 +20,7 @@ import math
 import multiprocessing
 import os
 import time
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Tuple
 
 from pecc_ros1.evaluation import metrics
 from pecc_ros1.evaluation.backend import SimBackend
@@ -114,15 +118,18 @@ class GridSpec(object):
 class GridResult(object):
     """rows: one dict per (controller, route, RD_des, budget, seed), see run_rows(); budgets_j:
     {(route, rd_des_m, level): J}; summary: {controller label: metrics.controller_summary};
-    phase_wall_s: wall time of each step."""
+    phase_wall_s: wall time of each step; world: the name of the simulated world the runs drove in,
+    sim_overrides: its SimParams values that differ from the defaults ({} for the calibrated robot)."""
 
-    def __init__(self, spec, rows, budgets_j, summary, phase_wall_s, profile_source):
+    def __init__(self, spec, rows, budgets_j, summary, phase_wall_s, profile_source, world=None, sim_overrides=None):
         self.spec = spec
         self.rows = rows
         self.budgets_j = budgets_j
         self.summary = summary
         self.phase_wall_s = phase_wall_s
         self.profile_source = profile_source
+        self.world = world
+        self.sim_overrides = dict(sim_overrides or {})
 
     @property
     def wall_time_s(self):
@@ -131,29 +138,30 @@ class GridResult(object):
 
 
 # ---------------------------------------------------------------------------------------------- workers
-_CONTEXT = {}  # type: Dict[str, object]  # per worker process: the profile, the backend, the spec
+_CONTEXT = {}  # type: Dict[str, object]  # per worker process: the profile, the backends, the spec
 
 
-def _init_worker(profile, backend, spec):
+def _init_worker(profile, backends, spec):
+    """backends: {world name: backend}."""
     _CONTEXT['profile'] = profile
-    _CONTEXT['backend'] = backend
+    _CONTEXT['backends'] = backends
     _CONTEXT['spec'] = spec
 
 
 def _setup_unit(unit):
-    # type: (Tuple[str, float, int]) -> Tuple[Tuple[str, float, int], object, list]
-    """EE's run and the oracle's candidate runs of one (route, RD_des, seed)."""
-    route, rd_des_m, seed = unit
-    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backend'], _CONTEXT['spec']
+    # type: (Tuple[str, str, float, int]) -> Tuple[Tuple[str, str, float, int], object, list]
+    """EE's run and the oracle's candidate runs of one (world, route, RD_des, seed)."""
+    world, route, rd_des_m, seed = unit
+    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backends'][world], _CONTEXT['spec']
     ee = run_task(backend, route, seed, profile, spec.settings('ee', rd_des_m), EE_NOMINAL_BUDGET_J,
                   spec.rail_rate_hz, spec.control_rate_hz)
     return unit, ee, simulate_candidates(backend, route, seed, profile, rd_des_m)
 
 
 def _controller_unit(unit):
-    # type: (Tuple[str, float, str, float, int, str]) -> Tuple[tuple, object]
-    route, rd_des_m, _level, budget_j, seed, mode = unit
-    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backend'], _CONTEXT['spec']
+    # type: (Tuple[str, str, float, str, float, int, str]) -> Tuple[tuple, object]
+    world, route, rd_des_m, _level, budget_j, seed, mode = unit
+    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backends'][world], _CONTEXT['spec']
     return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j,
                           spec.rail_rate_hz, spec.control_rate_hz)
 
@@ -163,12 +171,14 @@ def default_jobs():
     return max(1, os.cpu_count() or 1)
 
 
-class _Executor(object):
-    """map() over work units, in this process (jobs 1) or a process pool; results in unit order."""
+class LocalExecutor(object):
+    """map() over work units, in this process (jobs 1) or a process pool; results in unit order.
+    initializer(*context) prepares each worker (as pecc_ros1.evaluation.cluster.DaskExecutor does)."""
 
-    def __init__(self, jobs, profile, backend, spec):
+    def __init__(self, jobs, initializer, context):
         self.jobs = max(1, int(jobs))
-        self.context = (profile, backend, spec)
+        self.initializer = initializer
+        self.context = tuple(context)
         self.pool = None
 
     def __enter__(self):
@@ -177,16 +187,23 @@ class _Executor(object):
                 mp = multiprocessing.get_context('fork')
             except ValueError:  # no fork on this platform
                 mp = multiprocessing.get_context()
-            self.pool = mp.Pool(self.jobs, initializer=_init_worker, initargs=self.context)
+            self.pool = mp.Pool(self.jobs, initializer=self.initializer, initargs=self.context)
         else:
-            _init_worker(*self.context)
+            self.initializer(*self.context)
         return self
 
     def __exit__(self, *exc):
         if self.pool is not None:
             self.pool.terminate() if exc[0] is not None else self.pool.close()
             self.pool.join()
+            self.pool = None
         return False
+
+    def set_context(self, context):
+        """The worker context of the next map() calls (a pool is restarted with it)."""
+        self.__exit__(None, None, None)
+        self.context = tuple(context)
+        self.__enter__()
 
     def map(self, function, units, progress=None):
         results = []
@@ -208,40 +225,93 @@ def _progress(show, total, label):
     return ProgressBar(total, label)
 
 
+def make_executor(context, jobs=None, scheduler=None):
+    """The executor of the grid's runs: a dask.distributed cluster when scheduler is given (an address,
+    or local:N for a LocalCluster of N workers), else local worker processes (jobs of them)."""
+    if scheduler:
+        from pecc_ros1.evaluation.cluster import DaskExecutor
+        return DaskExecutor(scheduler, _init_worker, context)
+    return LocalExecutor(default_jobs() if jobs is None else int(jobs), _init_worker, context)
+
+
 # ---------------------------------------------------------------------------------------------- the grid
-def run_grid(spec, profile, backend=None, jobs=None, progress=False):
-    # type: (GridSpec, Profile, Optional[object], Optional[int], bool) -> GridResult
+def run_grid(spec, profile, backend=None, jobs=None, progress=False, scheduler=None):
+    # type: (GridSpec, Profile, Optional[object], Optional[int], bool, Optional[str]) -> GridResult
     """Run the whole grid of spec with profile on backend (default: the simulator); see the module doc."""
     backend = SimBackend() if backend is None else backend
-    jobs = default_jobs() if jobs is None else int(jobs)
+    name = getattr(backend, 'world', None) or 'nominal'
+    return run_worlds(spec, profile, collections.OrderedDict([(name, backend)]), jobs, progress, scheduler)[name]
+
+
+def run_worlds(spec, profile, backends, jobs=None, progress=False, scheduler=None, executor=None):
+    # type: (GridSpec, Profile, Dict[str, object], Optional[int], bool, Optional[str], Optional[object]) -> Dict[str, GridResult]
+    """The grid of spec in every world of backends ({name: backend}, in order): {name: GridResult}.
+    executor: an executor already started (make_executor), kept open for the caller; else one of
+    jobs local processes or on scheduler is started and closed here."""
+    for backend in backends.values():
+        _check_routes(spec, backend)
+    context = (profile, dict(backends), spec)
+    if executor is not None:
+        executor.set_context(context)
+        return _run_worlds(spec, profile, backends, progress, executor)
+    with make_executor(context, jobs, scheduler) as started_executor:
+        return _run_worlds(spec, profile, backends, progress, started_executor)
+
+
+def _run_worlds(spec, profile, backends, progress, executor):
+    walls = collections.OrderedDict()
+    started = time.time()
+    setup_units = [(world, route, rd, seed) for world in backends for route in spec.routes
+                   for rd in spec.rd_des_m for seed in spec.seed_list]
+    setup_results = executor.map(_setup_unit, setup_units, _progress(progress, len(setup_units), 'EE + oracle'))
+    ee_runs = dict((unit, ee) for unit, ee, _ in setup_results)
+    oracle_runs = dict((unit, runs) for unit, _, runs in setup_results)
+    walls['ee_and_oracle'] = time.time() - started
+
+    budgets = dict((world, _budgets(spec, world, ee_runs)) for world in backends)
+    started = time.time()
+    units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
+             for world in backends for route in spec.routes for rd in spec.rd_des_m
+             for level in spec.budget_levels for seed in spec.seed_list
+             for mode in spec.modes_to_run if mode != 'ee']
+    results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
+    runs = dict(((w, route, rd, level, seed, mode), run) for (w, route, rd, level, _b, seed, mode), run in results)
+    walls['controllers'] = time.time() - started
+    return _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls)
+
+
+def _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls):
+    """{world: GridResult}; one executor ran all worlds: each is charged its share of the wall time."""
+    share = 1.0 / len(backends)
+    labels = [spec.label(mode) for mode in spec.modes_to_run]
+    results_by_world = collections.OrderedDict()
+    for world, backend in backends.items():
+        rows = run_rows(spec, budgets[world], _of_world(world, ee_runs), _of_world(world, oracle_runs),
+                        _of_world(world, runs))
+        world_walls = collections.OrderedDict((phase, wall * share) for phase, wall in walls.items())
+        results_by_world[world] = GridResult(spec, rows, budgets[world], metrics.summarize(rows, labels), world_walls,
+                                             profile.source, world, getattr(backend, 'overrides', None))
+    return results_by_world
+
+
+def _check_routes(spec, backend):
     if hasattr(backend, 'route_names'):
         unknown = [route for route in spec.routes if route not in backend.route_names()]
         if unknown:
             raise ValueError('unknown route(s) %s; known: %s' % (', '.join(unknown), ', '.join(backend.route_names())))
-    walls = collections.OrderedDict()
-    with _Executor(jobs, profile, backend, spec) as executor:
-        started = time.time()
-        setup_units = [(route, rd, seed) for route in spec.routes for rd in spec.rd_des_m for seed in spec.seed_list]
-        setup_results = executor.map(_setup_unit, setup_units, _progress(progress, len(setup_units), 'EE + oracle'))
-        ee_runs = dict((unit, ee) for unit, ee, _ in setup_results)
-        oracle_runs = dict((unit, runs) for unit, _, runs in setup_results)
-        walls['ee_and_oracle'] = time.time() - started
 
-        ee_energy = collections.OrderedDict()
-        for (route, rd, _seed), run in sorted(ee_runs.items()):
-            ee_energy.setdefault((route, rd), []).append(run.energy_j)
-        budgets = metrics.budgets_from_ee(ee_energy, spec.budget_factors)
 
-        started = time.time()
-        units = [(route, rd, level, budgets[(route, rd, level)], seed, mode)
-                 for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels
-                 for seed in spec.seed_list for mode in spec.modes_to_run if mode != 'ee']
-        results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
-        runs = dict(((route, rd, level, seed, mode), run) for (route, rd, level, _b, seed, mode), run in results)
-        walls['controllers'] = time.time() - started
-    rows = run_rows(spec, budgets, ee_runs, oracle_runs, runs)
-    labels = [spec.label(mode) for mode in spec.modes_to_run]
-    return GridResult(spec, rows, budgets, metrics.summarize(rows, labels), walls, profile.source)
+def _of_world(world, by_unit):
+    # type: (str, Dict[tuple, object]) -> Dict[tuple, object]
+    """The entries of one world, keyed without it."""
+    return dict((unit[1:], value) for unit, value in by_unit.items() if unit[0] == world)
+
+
+def _budgets(spec, world, ee_runs):
+    ee_energy = collections.OrderedDict()
+    for (route, rd, _seed), run in sorted(_of_world(world, ee_runs).items()):
+        ee_energy.setdefault((route, rd), []).append(run.energy_j)
+    return metrics.budgets_from_ee(ee_energy, spec.budget_factors)
 
 
 def run_rows(spec, budgets, ee_runs, oracle_runs, runs):

@@ -27,10 +27,11 @@ PLOT_FILES = ('rtt_per_setup.png', 'ebu_per_setup.png', 'fig3_rtt_ebu.png')
 CAL_LABEL = 'PECC-cal'
 
 
-def write_outputs(result, out_dir, plots=True, through_ros=None):
-    # type: (object, str, bool, Optional[Dict]) -> List[str]
+def write_outputs(result, out_dir, plots=True, through_ros=None, extra_sections=()):
+    # type: (object, str, bool, Optional[Dict], Sequence[str]) -> List[str]
     """Write every output of result (a GridResult) into out_dir; returns the paths written.
-    through_ros: cli.run_through_ros()'s document (comparison and ros_rows, or error), if any."""
+    through_ros: cli.run_through_ros()'s document (comparison and ros_rows, or error), if any;
+    extra_sections: markdown lines added to report.md before the plots (e.g. worlds.world_markdown)."""
     if not os.path.isdir(out_dir):
         os.makedirs(out_dir)
     paths = [write_summary_json(result, os.path.join(out_dir, SUMMARY_JSON), through_ros),
@@ -38,7 +39,7 @@ def write_outputs(result, out_dir, plots=True, through_ros=None):
     if through_ros and through_ros.get('ros_rows'):
         paths.append(write_runs_csv(through_ros['ros_rows'], os.path.join(out_dir, ROS_RUNS_CSV)))
     plot_paths = write_plots(result, out_dir) if plots else []
-    paths.append(write_report_md(result, os.path.join(out_dir, REPORT_MD), plot_paths, through_ros))
+    paths.append(write_report_md(result, os.path.join(out_dir, REPORT_MD), plot_paths, through_ros, extra_sections))
     return paths + plot_paths
 
 
@@ -196,8 +197,8 @@ def through_ros_markdown(through_ros):
     return lines
 
 
-def write_report_md(result, path, plot_paths=(), through_ros=None):
-    # type: (object, str, Sequence[str], Optional[Dict]) -> str
+def write_report_md(result, path, plot_paths=(), through_ros=None, extra_sections=()):
+    # type: (object, str, Sequence[str], Optional[Dict], Sequence[str]) -> str
     spec = result.spec
     lines = ['# PECC evaluation on the simulated AGR', '',
              'Grid: routes %s x RD_des %s m x budgets %s (factors %s of EE\'s mean energy per route and RD_des) '
@@ -219,6 +220,8 @@ def write_report_md(result, path, plot_paths=(), through_ros=None):
              '', '## RTT and EBU per setup (like the paper\'s Fig. 3)', ''] + setups_markdown(result)
     if through_ros is not None:
         lines += ['', '## Through ROS', ''] + through_ros_markdown(through_ros)
+    if extra_sections:
+        lines += [''] + list(extra_sections)
     if plot_paths:
         lines += [''] + ['![%s](%s)' % (os.path.basename(p), os.path.basename(p)) for p in plot_paths]
     with io.open(path, 'w', encoding='utf-8') as stream:
