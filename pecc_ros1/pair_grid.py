@@ -19,5 +19,10 @@ PAPER_S_MPS = (0.4, 0.8, 1.2, 1.6, 2.0, 2.4)
 
 # A frequency read back or given matches an available one within this (sysfs is in kHz).
 F_MATCH_TOLERANCE_HZ = 500.0
-# Below this a value given as a frequency in Hz is surely kHz (sysfs), MHz or GHz.
+# Below this a value given as a frequency in Hz is surely kHz (sysfs), MHz or GHz; above the other, no CPU.
 MIN_PLAUSIBLE_F_HZ = 1e7
+MAX_PLAUSIBLE_F_HZ = 1e10
+# The most speed caps a table or a sweep takes (a finer grid is refused before it is built): 1 cm/s steps
+# over 10 m/s, finer than a DWA tells apart, and 1000 caps x a Jetson's ~30 frequencies is still a table a
+# decision sweeps in about a millisecond.
+MAX_SPEED_CAPS = 1000

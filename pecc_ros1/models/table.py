@@ -27,7 +27,7 @@ import numpy as np
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked
-from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MIN_PLAUSIBLE_F_HZ, PAPER_S_RANGE_MPS
+from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MAX_SPEED_CAPS, MIN_PLAUSIBLE_F_HZ, PAPER_S_RANGE_MPS
 from pecc_ros1.profile import Profile
 
 LOGGER = logging.getLogger(__name__)
@@ -198,6 +198,9 @@ def speed_grid(s_min_mps, s_max_mps, s_step_mps, options=('--s-min', '--s-max', 
         raise TableError('speed grid: need 0 < %s <= %s and %s > 0, got %g, %g, %g'
                          % (tuple(options) + (s_min_mps, s_max_mps, s_step_mps)))
     steps = (s_max_mps - s_min_mps) / s_step_mps
+    if steps + 1 > MAX_SPEED_CAPS:
+        raise TableError('speed grid: %g..%g m/s in %g m/s steps is %.4g speed caps, more than %d: take a larger %s'
+                         % (s_min_mps, s_max_mps, s_step_mps, steps + 1, MAX_SPEED_CAPS, options[2]))
     if abs(steps - round(steps)) > 1e-6:
         raise TableError('speed grid: %g..%g m/s is not a whole number of %g m/s steps'
                          % (s_min_mps, s_max_mps, s_step_mps))
