@@ -8,7 +8,8 @@ ros_runs.csv. That needs the catkin workspace sourced (devel/setup.bash) and is 
 imports ROS: ros_eval is loaded only when the flag is given.
 
 --sim-param NAME=VALUE and --worlds FILE drive the grid in simulated robots other than the profiled one
-(pecc_ros1.evaluation.worlds).
+(pecc_ros1.evaluation.worlds); --scheduler runs it on a dask.distributed cluster
+(pecc_ros1.evaluation.cluster), with results identical to the local run.
 
 Example: rosrun pecc_ros1 pecc_evaluate --out /tmp/eval --routes PT --seeds 3 --jobs 2
 """
@@ -21,6 +22,7 @@ import time
 from typing import Callable, Dict, List, Optional, Sequence
 
 from pecc_ros1.evaluation import grid, metrics
+from pecc_ros1.evaluation.cluster import parse_scheduler
 from pecc_ros1.evaluation.worlds import WorldError, worlds_from_args, write_outputs
 from pecc_ros1.profile import Profile, ProfileError
 
@@ -91,6 +93,9 @@ def build_parser():
                         'world); the profile stays the nominal robot\'s')
     parser.add_argument('--worlds', metavar='FILE', help='YAML of named SimParams sets (config/worlds/*.yaml): '
                         'the grid runs in each, the report has a section per world')
+    parser.add_argument('--scheduler', metavar='ADDRESS',
+                        help='run the grid on a dask.distributed scheduler (tcp://host:8786), or local:N for a '
+                        'LocalCluster of N workers here; default: --jobs local worker processes')
     parser.add_argument('--no-plots', action='store_true', help='skip the PNG plots')
     parser.add_argument('--quiet', action='store_true', help='no progress bars')
     return parser
@@ -123,6 +128,11 @@ def parse(argv=None):
         args.world_list = worlds_from_args(args.worlds, args.sim_param)
     except WorldError as error:
         parser.error(str(error))
+    if args.scheduler is not None:
+        try:
+            parse_scheduler(args.scheduler)
+        except ValueError as error:
+            parser.error(str(error))
     if args.through_ros and any(world.overrides for world in args.world_list):
         parser.error('--through-ros drives the nominal sim_agr: not with --sim-param or changed --worlds')
     return args, spec
@@ -182,7 +192,7 @@ def main(argv=None, backend=None, compare_function=None):
     started = time.time()
     try:
         results = grid.run_worlds(spec, profile, _backends(args.world_list, backend), jobs=args.jobs,
-                                  progress=not args.quiet)
+                                  progress=not args.quiet, scheduler=args.scheduler)
     except ValueError as error:
         sys.stderr.write('pecc_evaluate: %s\n' % error)
         return 2
@@ -191,9 +201,10 @@ def main(argv=None, backend=None, compare_function=None):
     if args.through_ros:
         through_ros = run_through_ros(args, spec, result, compare_function)
     paths = write_outputs(results, args.out, plots=not args.no_plots, through_ros=through_ros)
-    sys.stdout.write('pecc_evaluate: %d runs in %.1f s (grid %.1f s) with %d job(s); wrote %s\n' % (
+    sys.stdout.write('pecc_evaluate: %d runs in %.1f s (grid %.1f s) on %s; wrote %s\n' % (
         sum(len(r.rows) for r in results.values()), time.time() - started,
-        sum(r.wall_time_s for r in results.values()), args.jobs, ', '.join(paths)))
+        sum(r.wall_time_s for r in results.values()),
+        args.scheduler or '%d job(s)' % args.jobs, ', '.join(paths)))
     for name, world_result in results.items():
         if len(results) > 1:
             sys.stdout.write('  world %s\n' % name)

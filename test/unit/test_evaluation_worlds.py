@@ -40,8 +40,8 @@ def test_bad_sim_params_are_refused(text):
 
 
 @pytest.mark.parametrize('flags', [['--sim-param', 'no_such_field=1'], ['--sim-param', 'mass_kg'],
-                                   ['--worlds', '/nonexistent/worlds.yaml'],
-                                   ['--through-ros', '1', '--sim-param', 'mass_kg=30']])
+                                   ['--worlds', '/nonexistent/worlds.yaml'], ['--scheduler', 'local:0'],
+                                   ['--scheduler', 'local'], ['--through-ros', '1', '--sim-param', 'mass_kg=30']])
 def test_the_cli_refuses_them_with_exit_2(flags, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.parse(['--out', str(tmp_path)] + flags)

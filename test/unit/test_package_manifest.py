@@ -17,7 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 ROSDEP_KEY = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib',
               'smbus2': 'python3-smbus2-pip', 'rospkg': 'python3-rospkg', 'psutil': 'python3-psutil'}
 # Deliberately undeclared, each for a reason package.xml states (no rosdep key; never needed by the node).
-UNDECLARED = {'pulp', 'torch'}
+UNDECLARED = {'pulp', 'torch', 'distributed'}
 SOURCE_DIRS = ('pecc_ros1', 'nodes', 'scripts')
 
 

@@ -1,0 +1,100 @@
+"""The grid's runs on a dask.distributed cluster: the executor pecc_evaluate --scheduler uses.
+
+Worlds x seeds x setups grow past what one machine runs in minutes. DaskExecutor has the map() of the
+grid's LocalExecutor: the worker context (profile, backends, spec) is scattered to every worker once,
+each work unit becomes one task that prepares its worker with that context and runs, and the results
+come back in unit order, so the grid is the same whatever worker ran what, or when (every run depends
+only on its own seed). A progress bar advances as tasks finish.
+
+The scheduler is an address (tcp://host:8786, a dask-scheduler started elsewhere, its dask-workers run
+from this package's venv with the package on PYTHONPATH) or local:N, a LocalCluster of N one-thread
+worker processes started here and closed at the end. dask and distributed are imported only here and
+only when --scheduler is given (dev side; the robot never needs them).
+"""
+import logging
+import re
+from typing import Callable, List, Optional, Sequence, Tuple
+
+_LOCAL = re.compile(r'^local:(\d+)$')
+
+
+def parse_scheduler(text):
+    # type: (str) -> Tuple[Optional[int], Optional[str]]
+    """(N, None) for local:N, (None, address) for an address; ValueError for anything else."""
+    text = str(text).strip()
+    match = _LOCAL.match(text)
+    if match:
+        workers = int(match.group(1))
+        if workers < 1:
+            raise ValueError('--scheduler local:N: at least one worker')
+        return workers, None
+    if text.startswith('local'):
+        raise ValueError('--scheduler %r: local:N with N workers, e.g. local:2' % text)
+    if not text or ' ' in text:
+        raise ValueError('--scheduler %r: an address such as tcp://host:8786, or local:N' % text)
+    return None, text
+
+
+def _run_unit(context, initializer, function, unit):
+    """On a worker: prepare the worker's module state from context (cheap, a few assignments), run."""
+    initializer(*context)
+    return function(unit)
+
+
+class DaskExecutor(object):
+    """map(function, units, progress) on a dask.distributed cluster (module doc); a context manager."""
+
+    def __init__(self, scheduler, initializer, context):
+        # type: (str, Callable, Sequence) -> None
+        self.workers, self.address = parse_scheduler(scheduler)
+        self.initializer = initializer
+        self.context = tuple(context)
+        self.cluster = None
+        self.client = None
+        self._context_future = None
+
+    def __enter__(self):
+        from distributed import Client, LocalCluster
+        logging.getLogger('distributed').setLevel(logging.WARNING)  # its INFO lines would drown the progress bar
+        if self.workers is not None:
+            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                        dashboard_address=':0')
+            self.client = Client(self.cluster)
+        else:
+            self.client = Client(self.address)
+        try:
+            self.set_context(self.context)
+        except Exception:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def set_context(self, context):
+        # type: (Sequence) -> None
+        """The worker context of the next map() calls (one cluster can run several grids)."""
+        self.context = tuple(context)
+        [self._context_future] = self.client.scatter([self.context], broadcast=True, hash=False)
+
+    def __exit__(self, *exc):
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+        self.client = self.cluster = None
+        return False
+
+    def map(self, function, units, progress=None):
+        # type: (Callable, Sequence, Optional[object]) -> List
+        from distributed import as_completed
+        futures = self.client.map(_run_unit, [self._context_future] * len(units), [self.initializer] * len(units),
+                                  [function] * len(units), list(units), pure=False)
+        done = 0
+        try:
+            for _ in as_completed(futures):
+                done += 1
+                if progress is not None:
+                    progress.update(done)
+            return self.client.gather(futures)
+        finally:
+            if progress is not None:
+                progress.close()
