@@ -15,7 +15,7 @@ disjoint intervals [start, end) of course arc with a speed limit each:
 """
 import bisect
 import math
-from typing import Dict, List, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from pecc_ros1.sim.params import SimParams
 from pecc_ros1.sim.routes import Route, unknown_obstacles
@@ -33,7 +33,7 @@ def _params_key(params):
 
 
 def get_course(route, seed, params, obstacle_count=None):
-    # type: (Route, int, SimParams, int) -> Course
+    # type: (Route, int, SimParams, Optional[int]) -> Course
     """The cached course of (route, seed) for the geometry parameters of params."""
     key = (route.name, id(route), int(seed), obstacle_count, _params_key(params))
     course = _cache.get(key)
@@ -49,7 +49,7 @@ class Course(object):
     """Geometry of one (route, seed): points, arc lengths, detour windows, speed-limit intervals."""
 
     def __init__(self, route, seed, params, obstacle_count=None):
-        # type: (Route, int, SimParams, int) -> None
+        # type: (Route, int, SimParams, Optional[int]) -> None
         self.route = route
         self.seed = int(seed)
         self.unknown = unknown_obstacles(route, seed, obstacle_count)

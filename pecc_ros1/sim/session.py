@@ -26,8 +26,10 @@ import math
 from typing import Dict, List, Optional, Tuple
 
 from pecc_ros1.sim import compute
+from pecc_ros1.sim.drive import SensorNoise
 from pecc_ros1.sim.params import DEFAULT_PARAMS, SimParams
-from pecc_ros1.sim.physics import DEFAULT_F_HZ, DEFAULT_S_MAX_MPS, AgrSim, PlanningCycle, SensorNoise
+from pecc_ros1.sim.physics import DEFAULT_F_HZ, DEFAULT_S_MAX_MPS, AgrSim
+from pecc_ros1.sim.planning import PlanningCycle
 from pecc_ros1.sim.routes import ROUTES, Route, get_route
 from pecc_ros1.sim.run import summarize
 
