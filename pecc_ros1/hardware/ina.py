@@ -8,10 +8,17 @@ Every reader has ``rail_names()``, ``read_rails() -> {rail name: W}`` (raises on
 * Ina3221Hwmon JetPack 5/6, mainline ina3221: <root>/<dev>/hwmon/hwmonK/ inN_label, inN_input [mV],
                currN_input [mA]; no power file, so P = V x I. in7 (sum of shunt voltages), labels
                without a currN_input and NC (unconnected) labels are not rails.
-* Ina260Hwmon  mainline ina2xx hwmon, where the kernel has INA260 support: power1_input [uW]
-               (else in1_input [mV] x curr1_input [mA]).
+* Ina260Hwmon  mainline ina2xx hwmon, devices whose hwmon name is ina260 (INA219/226/230 share the
+               driver): power1_input [uW] signed by curr1_input [mA] (else in1_input [mV] x curr1_input).
 * Ina260I2c    user-space SMBus: current 0x01 (signed, 1.25 mA/LSB), bus voltage 0x02 (1.25 mV/LSB),
-               power 0x03 (10 mW/LSB); identity 0xFE = 0x5449 and 0xFF >> 4 = 0x227 checked at open.
+               power 0x03 (10 mW/LSB); identity 0xFE = 0x5449 and 0xFF >> 4 = 0x227 checked at open;
+               the configuration register 0x00 set to average over about one polling period.
+
+The INA260's power register (and power1_input) is |I| x V: regenerative braking, current flowing back
+into the battery, would read as consumption. Both INA260 readers compute the signed I x V instead: the
+rail (MOTORS) is what is drawn, max(0, I x V); what flows back is counted per rail (regeneration(),
+a Regeneration) and, with regeneration_rail=True, published as its own rail <rail>_REGEN [W >= 0],
+which rail_sets never sums into the power.
 
 The INA260 sits on the robot's motor supply: its rail is called MOTORS (INA260_RAIL_NAME), as the
 simulated AGR and config/rails_*.yaml call it; every INA260 reader takes rail_name to call it otherwise.
@@ -38,6 +45,7 @@ INA3221_SUM_CHANNEL = 7   # hwmon in7_label/in7_input: the sum of the three shun
 # AGR (pecc_ros1.sim.compute.MOTOR_RAIL) and the profile's power all use for the motor supply.
 INA260_RAIL_NAME = 'MOTORS'
 
+INA260_REG_CONFIG = 0x00
 INA260_REG_CURRENT = 0x01
 INA260_REG_BUS_VOLTAGE = 0x02
 INA260_REG_POWER = 0x03
@@ -49,7 +57,15 @@ INA260_DIE_ID_UPPER12 = 0x227
 INA260_LSB_PER_A = 800.0
 INA260_LSB_PER_V = 800.0
 INA260_LSB_PER_W = 100.0
-_REGISTER_NAMES = {0x01: 'current', 0x02: 'bus voltage', 0x03: 'power', 0xFE: 'manufacturer id', 0xFF: 'die id'}
+REGENERATION_SUFFIX = '_REGEN'
+# Configuration register 0x00 (INA260 datasheet, 7.6.1): bits 14-12 fixed 110, AVG bits 11-9, VBUSCT
+# 8-6, ISHCT 5-3, MODE 2-0 (111 = shunt and bus, continuous). Power-on value 0x6127: 1 average, 1.1 ms.
+INA260_AVERAGES = (1, 4, 16, 64, 128, 256, 512, 1024)
+INA260_CONVERSION_TIMES_S = (140e-6, 204e-6, 332e-6, 588e-6, 1.1e-3, 2.116e-3, 4.156e-3, 8.244e-3)
+INA260_CONFIG_FIXED = 0x6000
+INA260_MODE_CONTINUOUS = 0x7
+DEFAULT_POLL_PERIOD_S = 0.02   # ina_publisher's default 50 Hz
+_REGISTER_NAMES = {0x00: 'configuration', 0x01: 'current', 0x02: 'bus voltage', 0x03: 'power', 0xFE: 'manufacturer id', 0xFF: 'die id'}
 
 
 class InaError(Exception):
@@ -81,17 +97,47 @@ def _read_number(path):
         raise InaReadError('%s: expected an integer reading, read %r' % (path, text))
 
 
+class Regeneration(object):
+    """What one rail's signed readings said about power flowing back (regenerative braking)."""
+
+    __slots__ = ('samples', 'regenerating_samples', 'last_w', 'peak_w')
+
+    def __init__(self):
+        # type: () -> None
+        self.samples = 0
+        self.regenerating_samples = 0
+        self.last_w = 0.0   # the latest reading's power flowing back [W >= 0]
+        self.peak_w = 0.0
+
+    def note(self, signed_w):
+        # type: (float) -> float
+        """Count a signed reading [W]; returns the power drawn, max(0, signed_w)."""
+        self.samples += 1
+        self.last_w = max(0.0, -signed_w)
+        if self.last_w > 0.0:
+            self.regenerating_samples += 1
+            self.peak_w = max(self.peak_w, self.last_w)
+        return max(0.0, signed_w)
+
+    def __repr__(self):
+        return 'Regeneration(%d of %d samples, last %.3f W, peak %.3f W)' % (
+            self.regenerating_samples, self.samples, self.last_w, self.peak_w)
+
+
 class SysfsRail(object):
     """One rail: a power file, or a voltage file x a current file, divided by its units per watt -> W.
 
     Dividing (1900 / 1000) rather than scaling (1900 * 1e-3) keeps readings exact to the last digit.
+    signed: the current may be negative (INA260: regeneration); read_w() gives the power drawn and
+    self.regeneration counts what flowed back.
     """
 
-    __slots__ = ('name', 'power_path', 'power_units_per_w', 'voltage_path', 'current_path', 'vi_units_per_w')
+    __slots__ = ('name', 'power_path', 'power_units_per_w', 'voltage_path', 'current_path', 'vi_units_per_w',
+                 'regeneration')
 
     def __init__(self, name, power_path=None, power_units_per_w=1.0, voltage_path=None, current_path=None,
-                 vi_units_per_w=1.0):
-        # type: (str, Optional[str], float, Optional[str], Optional[str], float) -> None
+                 vi_units_per_w=1.0, signed=False):
+        # type: (str, Optional[str], float, Optional[str], Optional[str], float, bool) -> None
         if power_path is None and (voltage_path is None or current_path is None):
             raise ValueError('rail %s needs a power file or a voltage and a current file' % name)
         self.name = name
@@ -100,11 +146,23 @@ class SysfsRail(object):
         self.voltage_path = voltage_path
         self.current_path = current_path
         self.vi_units_per_w = vi_units_per_w
+        self.regeneration = Regeneration() if signed else None  # type: Optional[Regeneration]
 
     def read_w(self):
         # type: () -> float
+        if self.regeneration is not None:
+            return self.regeneration.note(self.read_signed_w())
         if self.power_path is not None:
             return _read_number(self.power_path) / self.power_units_per_w
+        return _read_number(self.voltage_path) * _read_number(self.current_path) / self.vi_units_per_w
+
+    def read_signed_w(self):
+        # type: () -> float
+        """I x V with the current's sign: the power file (|I| x V, the chip's own average) signed by the
+        current, else voltage x current."""
+        if self.power_path is not None and self.current_path is not None:
+            power_w = _read_number(self.power_path) / self.power_units_per_w
+            return -power_w if _read_number(self.current_path) < 0 else power_w
         return _read_number(self.voltage_path) * _read_number(self.current_path) / self.vi_units_per_w
 
     def __repr__(self):
@@ -283,28 +341,117 @@ class Ina3221Hwmon(SysfsRailReader):
             return True
 
 
-class Ina260Hwmon(SysfsRailReader):
-    """INA260 (or another ina2xx chip) through the mainline hwmon driver; one rail per device.
+def _hwmon_chip(hwmon):
+    # type: (str) -> str
+    try:
+        return _sysfs.read_text(os.path.join(hwmon, 'name'))
+    except OSError:
+        return ''
 
-    The rail is called rail_name (default MOTORS); with several devices each gets its I2C device appended.
-    device (e.g. '1-0045') restricts the search to one device.
+
+class _RegenerationRails(object):
+    """Mixin of the INA260 readers: rail_names/read_each with the optional <rail>_REGEN rails."""
+
+    regeneration_rail = False
+
+    def _base_rail_names(self):
+        # type: () -> List[str]
+        raise NotImplementedError
+
+    def _base_read_each(self):
+        # type: () -> Tuple[Dict[str, float], List[InaReadError]]
+        raise NotImplementedError
+
+    def regeneration(self):
+        # type: () -> Dict[str, Regeneration]
+        raise NotImplementedError
+
+    def rail_names(self):
+        # type: () -> List[str]
+        names = self._base_rail_names()
+        return names + [name + REGENERATION_SUFFIX for name in names] if self.regeneration_rail else names
+
+    def read_each(self):
+        # type: () -> Tuple[Dict[str, float], List[InaReadError]]
+        values, errors = self._base_read_each()
+        if self.regeneration_rail:
+            for name, state in self.regeneration().items():
+                if name in values:
+                    values[name + REGENERATION_SUFFIX] = state.last_w
+        return values, errors
+
+    def read_rails(self):
+        # type: () -> Dict[str, float]
+        values, errors = self.read_each()
+        if errors:
+            raise errors[0]
+        return values
+
+
+def _without_regeneration(names):
+    # type: (Optional[Sequence[str]]) -> Tuple[Optional[List[str]], bool]
+    """(names without the <rail>_REGEN ones, whether any was asked for)."""
+    if not names:
+        return None, False
+    base = [name for name in names if not name.upper().endswith(REGENERATION_SUFFIX)]
+    return base, len(base) != len(names)
+
+
+class Ina260Hwmon(_RegenerationRails, SysfsRailReader):
+    """INA260 through the mainline ina2xx hwmon driver; one rail per device whose hwmon name is ina260.
+
+    The driver also serves INA219/226/230 (other units, other registers): those are skipped and logged.
+    P = power1_input [uW, |I| x V] with the sign of curr1_input [mA] (else in1_input [mV] x curr1_input):
+    power1_input alone reads regeneration as consumption. The rail is called
+    rail_name (default MOTORS); with several INA260 each gets its I2C device appended. device (e.g.
+    '1-0045') restricts the search to one device. regeneration_rail: publish <rail>_REGEN as well.
     """
 
-    def __init__(self, root=INA2XX_HWMON_ROOT, rails=None, rail_name=INA260_RAIL_NAME, device=None):
-        # type: (str, Optional[Sequence[str]], str, Optional[str]) -> None
+    def __init__(self, root=INA2XX_HWMON_ROOT, rails=None, rail_name=INA260_RAIL_NAME, device=None,
+                 regeneration_rail=False):
+        # type: (str, Optional[Sequence[str]], str, Optional[str], bool) -> None
         _require_dir(root, 'ina2xx')
         hwmons = sorted(glob.glob(os.path.join(root, device or '*', 'hwmon', 'hwmon*')))
+        chips = [(hwmon, _hwmon_chip(hwmon)) for hwmon in hwmons]
+        others = ['%s (%s)' % (_device_of(hwmon, 2), chip or 'no name') for hwmon, chip in chips if chip != 'ina260']
+        if others:
+            LOG.info('power rails: %s: not an INA260, skipped: %s', root, ', '.join(others))
+        hwmons = [hwmon for hwmon, chip in chips if chip == 'ina260']
+        if not hwmons and others:
+            raise InaDeviceError('%s: no INA260 (the ina2xx driver serves %s)' % (root, ', '.join(others)))
         found = []  # type: List[SysfsRail]
         for hwmon in hwmons:
             dev = _device_of(hwmon, 2)
             name = rail_name if len(hwmons) == 1 else '%s_%s' % (rail_name, dev.replace('-', '_'))
             power_path = os.path.join(hwmon, 'power1_input')
-            if os.path.exists(power_path):
-                found.append(SysfsRail(name, power_path=power_path, power_units_per_w=1e6))  # uW
-            else:
-                found.append(SysfsRail(name, voltage_path=os.path.join(hwmon, 'in1_input'),
-                                       current_path=os.path.join(hwmon, 'curr1_input'), vi_units_per_w=1e6))
-        super(Ina260Hwmon, self).__init__(found, root, rails)
+            found.append(SysfsRail(name, power_path=power_path if os.path.exists(power_path) else None,
+                                   power_units_per_w=1e6, voltage_path=os.path.join(hwmon, 'in1_input'),
+                                   current_path=os.path.join(hwmon, 'curr1_input'), vi_units_per_w=1e6,
+                                   signed=True))  # uW signed by curr1_input; else mV x mA
+        base, asked = _without_regeneration(rails)
+        self.regeneration_rail = bool(regeneration_rail or asked)
+        super(Ina260Hwmon, self).__init__(found, root, base)
+
+    def _base_rail_names(self):
+        # type: () -> List[str]
+        return [rail.name for rail in self.rails]
+
+    def _base_read_each(self):
+        # type: () -> Tuple[Dict[str, float], List[InaReadError]]
+        return SysfsRailReader.read_each(self)
+
+    def regeneration(self):
+        # type: () -> Dict[str, Regeneration]
+        """{rail: what its signed readings said flowed back}."""
+        return {rail.name: rail.regeneration for rail in self.rails if rail.regeneration is not None}
+
+    def keep_only(self, names_lower):
+        # type: (Iterable[str]) -> None
+        wanted = set(names_lower)
+        self.regeneration_rail = self.regeneration_rail and any(
+            (rail.name + REGENERATION_SUFFIX).lower() in wanted for rail in self.rails)
+        self.rails = [rail for rail in self.rails if rail.name.lower() in wanted or
+                      (rail.name + REGENERATION_SUFFIX).lower() in wanted]
 
 
 # ====================================================================== INA260 over SMBus
@@ -322,19 +469,51 @@ def _to_signed16(value):
     return value - 0x10000 if value & 0x8000 else value
 
 
-class Ina260I2c(object):
-    """An INA260 read over /dev/i2c-<bus> with smbus2 (or smbus_factory(bus) -> an object with
-    read_word_data(address, register) and close()). Opens and checks the chip identity at construction."""
+def ina260_averaging(period_s):
+    # type: (float) -> Tuple[int, float]
+    """(averages, conversion time [s]) whose averaging window, averages x 2 conversions, is the longest
+    that fits in period_s (ties: more averages), so a read every period_s returns the mean of that period."""
+    best = (INA260_AVERAGES[0], INA260_CONVERSION_TIMES_S[0])
+    best_key = (0.0, 0)
+    for averages in INA260_AVERAGES:
+        for conversion_s in INA260_CONVERSION_TIMES_S:
+            window_s = averages * 2 * conversion_s
+            if window_s <= period_s and (window_s, averages) > best_key:
+                best, best_key = (averages, conversion_s), (window_s, averages)
+    return best
 
-    def __init__(self, bus=1, address=0x40, smbus_factory=None, rail_name=INA260_RAIL_NAME, rails=None):
-        # type: (int, int, Optional[Callable[[int], object]], str, Optional[Sequence[str]]) -> None
+
+def ina260_config_word(averages, conversion_s):
+    # type: (int, float) -> int
+    """The configuration register value: averages, one conversion time for bus and shunt, continuous."""
+    avg_bits = INA260_AVERAGES.index(averages)
+    ct_bits = INA260_CONVERSION_TIMES_S.index(conversion_s)
+    return INA260_CONFIG_FIXED | (avg_bits << 9) | (ct_bits << 6) | (ct_bits << 3) | INA260_MODE_CONTINUOUS
+
+
+class Ina260I2c(_RegenerationRails):
+    """An INA260 read over /dev/i2c-<bus> with smbus2 (or smbus_factory(bus) -> an object with
+    read_word_data(address, register), write_word_data(address, register, word) and close()).
+
+    Opens and checks the chip identity at construction, then sets the configuration register so the
+    chip averages over about poll_period_s (ina260_averaging; configure=False leaves it as found). The
+    rail is the signed current x bus voltage, max(0, .); regeneration() counts what flowed back.
+    """
+
+    def __init__(self, bus=1, address=0x40, smbus_factory=None, rail_name=INA260_RAIL_NAME, rails=None,
+                 poll_period_s=DEFAULT_POLL_PERIOD_S, configure=True, regeneration_rail=False):
+        # type: (int, int, Optional[Callable[[int], object]], str, Optional[Sequence[str]], float, bool, bool) -> None
         self.bus_number = int(bus)
         self.address = int(address)
         self.rail_name = rail_name
         self.source = 'INA260 i2c-%d 0x%02x' % (self.bus_number, self.address)
-        if rails and rail_name.lower() not in [name.lower() for name in rails]:
+        self._regeneration = Regeneration()
+        self.config_word = None  # type: Optional[int]
+        base, asked = _without_regeneration(rails)
+        self.regeneration_rail = bool(regeneration_rail or asked)
+        if base is not None and rail_name.lower() not in [name.lower() for name in base]:
             raise InaDeviceError('%s: no rail named %s (rails: %s)' % (
-                self.source, ', '.join(rails), rail_name))
+                self.source, ', '.join(rails or ()), rail_name))
         factory = smbus_factory or _default_smbus_factory
         try:
             self._bus = factory(self.bus_number)
@@ -345,6 +524,26 @@ class Ina260I2c(object):
         except InaError:
             self.close()
             raise
+        if configure:
+            self._configure(poll_period_s)
+
+    def _configure(self, poll_period_s):
+        # type: (float) -> None
+        averages, conversion_s = ina260_averaging(poll_period_s)
+        word = ina260_config_word(averages, conversion_s)
+        try:
+            # SMBus words go LSB first; the chip takes the MSB first.
+            self._bus.write_word_data(self.address, INA260_REG_CONFIG, ((word & 0xFF) << 8) | (word >> 8))
+            found = self._read_register(INA260_REG_CONFIG)
+        except (OSError, IOError, InaReadError) as error:
+            LOG.warning('%s: averaging not set (each read is one %.2f ms conversion): %s', self.source, 2.2, error)
+            return
+        if found != word:
+            LOG.warning('%s: configuration register reads 0x%04X after writing 0x%04X', self.source, found, word)
+            return
+        self.config_word = word
+        LOG.info('%s: averaging %d x %.3f ms (%.1f ms window) for a %.1f ms poll', self.source, averages,
+                 conversion_s * 1e3, averages * 2 * conversion_s * 1e3, poll_period_s * 1e3)
 
     def __repr__(self):
         return 'Ina260I2c(bus=%d, address=0x%02x, rail=%r)' % (self.bus_number, self.address, self.rail_name)
@@ -380,28 +579,37 @@ class Ina260I2c(object):
 
     def read_power_w(self):
         # type: () -> float
-        """The chip's power register (|I| x V from its own averaged samples)."""
+        """The chip's power register: |I| x V, so regeneration reads as consumption (not used for the rail)."""
         return self._read_register(INA260_REG_POWER) / INA260_LSB_PER_W
 
-    def rail_names(self):
+    def read_signed_power_w(self):
+        # type: () -> float
+        """Signed current x bus voltage [W], negative while power flows back into the supply: the power
+        register (|I| x V from the chip's averaged samples, 10 mW LSB) with the current register's sign."""
+        power_w = self.read_power_w()
+        return -power_w if self.read_current_a() < 0 else power_w
+
+    def regeneration(self):
+        # type: () -> Dict[str, Regeneration]
+        return {self.rail_name: self._regeneration}
+
+    def _base_rail_names(self):
         # type: () -> List[str]
         return [self.rail_name]
 
-    def read_rails(self):
-        # type: () -> Dict[str, float]
-        return {self.rail_name: self.read_power_w()}
-
-    def read_each(self):
+    def _base_read_each(self):
         # type: () -> Tuple[Dict[str, float], List[InaReadError]]
         try:
-            return self.read_rails(), []
+            return {self.rail_name: self._regeneration.note(self.read_signed_power_w())}, []
         except InaReadError as error:
             return {}, [error]
 
     def keep_only(self, names_lower):
         # type: (Iterable[str]) -> None
-        if self.rail_name.lower() not in set(names_lower):
+        wanted = set(names_lower)
+        if self.rail_name.lower() not in wanted:
             raise InaDeviceError('%s: its rail %s cannot be deselected; do not open it' % (self.source, self.rail_name))
+        self.regeneration_rail = self.regeneration_rail and (self.rail_name + REGENERATION_SUFFIX).lower() in wanted
 
     def close(self):
         # type: () -> None
@@ -480,16 +688,18 @@ class MultiRailReader(object):
 
 
 def discover_rail_readers(sysfs_root='/sys', i2c_bus=1, ina260_address=None, smbus_factory=None,
-                          ina260_rail_name=INA260_RAIL_NAME):
-    # type: (str, int, Optional[int], Optional[Callable[[int], object]], str) -> List[object]
-    """The readers a system has: ina3221x (iio), ina3221 (hwmon), ina2xx (hwmon) under sysfs_root, plus
-    an Ina260I2c at ina260_address on i2c_bus when given (skipped if a kernel driver already owns it).
-    The INA260's rail (ina2xx hwmon or I2C) is called ina260_rail_name."""
+                          ina260_rail_name=INA260_RAIL_NAME, poll_period_s=DEFAULT_POLL_PERIOD_S,
+                          regeneration_rail=False):
+    # type: (str, int, Optional[int], Optional[Callable[[int], object]], str, float, bool) -> List[object]
+    """The readers a system has: ina3221x (iio), ina3221 (hwmon), ina2xx (hwmon, INA260 only) under
+    sysfs_root, plus an Ina260I2c at ina260_address on i2c_bus when given (skipped if a kernel driver
+    already owns it; set to average over poll_period_s). The INA260's rail (ina2xx hwmon or I2C) is
+    called ina260_rail_name; regeneration_rail adds its <rail>_REGEN."""
     if not str(ina260_rail_name).strip():
         raise InaDeviceError('the INA260 rail needs a non-empty name')
     drivers = os.path.join(sysfs_root, 'bus', 'i2c', 'drivers')
     candidates = ((Ina3221Iio, 'ina3221x', {}), (Ina3221Hwmon, 'ina3221', {}),
-                  (Ina260Hwmon, 'ina2xx', {'rail_name': ina260_rail_name}))
+                  (Ina260Hwmon, 'ina2xx', {'rail_name': ina260_rail_name, 'regeneration_rail': regeneration_rail}))
     readers = []  # type: List[object]
     for cls, driver, options in candidates:
         root = os.path.join(drivers, driver)
@@ -504,7 +714,8 @@ def discover_rail_readers(sysfs_root='/sys', i2c_bus=1, ina260_address=None, smb
         if os.path.isdir(kernel_owned):
             LOG.info('power rails: %s is driven by the kernel; not reading it over I2C', kernel_owned)
         else:
-            readers.append(Ina260I2c(i2c_bus, ina260_address, smbus_factory, rail_name=ina260_rail_name))
+            readers.append(Ina260I2c(i2c_bus, ina260_address, smbus_factory, rail_name=ina260_rail_name,
+                                     poll_period_s=poll_period_s, regeneration_rail=regeneration_rail))
     return readers
 
 
@@ -520,11 +731,13 @@ def _missing_ina260_hint(rails, readers, ina260_rail_name):
 
 
 def open_rail_reader(sysfs_root='/sys', rails=None, i2c_bus=1, ina260_address=None, smbus_factory=None,
-                     ina260_rail_name=INA260_RAIL_NAME):
-    # type: (str, Optional[Sequence[str]], int, Optional[int], Optional[Callable[[int], object]], str) -> MultiRailReader
+                     ina260_rail_name=INA260_RAIL_NAME, poll_period_s=DEFAULT_POLL_PERIOD_S, regeneration_rail=False):
+    # type: (str, Optional[Sequence[str]], int, Optional[int], Optional[Callable[[int], object]], str, float, bool) -> MultiRailReader
     """discover_rail_readers() combined and filtered to rails; InaDeviceError when nothing is found or a
-    requested rail is missing."""
-    readers = discover_rail_readers(sysfs_root, i2c_bus, ina260_address, smbus_factory, ina260_rail_name)
+    requested rail is missing. A requested <rail>_REGEN turns regeneration_rail on."""
+    regeneration_rail = regeneration_rail or _without_regeneration(rails)[1]
+    readers = discover_rail_readers(sysfs_root, i2c_bus, ina260_address, smbus_factory, ina260_rail_name,
+                                    poll_period_s, regeneration_rail)
     if not readers:
         raise InaDeviceError('%s: no INA3221/INA260 power sensor found (bus/i2c/drivers/ina3221x, ina3221, '
                              'ina2xx; no INA260 address given)' % sysfs_root)

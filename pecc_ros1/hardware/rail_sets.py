@@ -10,6 +10,8 @@ Developer Guide, Platform Power and Performance, "Power monitoring"; jetson_stat
 
 A rail is taken as on the module when its name is a module rail's: VDD_*, VDDQ_*, VIN_*, POM_*, or the
 AGX Xavier's JetPack 4 names (GPU, CPU, SOC, CV, VDDRQ, SYS5V). Any other name (MOTORS) is outside.
+A <rail>_REGEN rail (the INA260's power flowing back while braking) is never summed into the power and
+is refused in a metered rail list: it is energy returned, its own figure.
 """
 import re
 from typing import Iterable, List, Mapping, Optional
@@ -17,10 +19,16 @@ from typing import Iterable, List, Mapping, Optional
 MODULE_INPUT_RAILS = ('VDD_IN', 'POM_5V_IN')
 _MODULE_RAIL = re.compile(r'^(VDD|VDDQ|VIN|POM)_', re.IGNORECASE)
 _XAVIER_JP4_RAILS = ('GPU', 'CPU', 'SOC', 'CV', 'VDDRQ', 'SYS5V')
+REGENERATION_SUFFIX = '_REGEN'   # as pecc_ros1.hardware.ina names the INA260's regeneration rail
 
 
 class RailSetError(ValueError):
     """A rail list that would count some power twice; the message names the rails and the fix."""
+
+
+def is_regeneration_rail(name):
+    # type: (str) -> bool
+    return name.upper().endswith(REGENERATION_SUFFIX)
 
 
 def is_module_input(name):
@@ -48,7 +56,7 @@ def summed_rails(names):
     # type: (Iterable[str]) -> List[str]
     """The rails whose sum is the power, in the order given: the module input and the rails outside the
     module when there is an input rail, else every rail."""
-    names = list(names)
+    names = [name for name in names if not is_regeneration_rail(name)]
     total = module_input_rail(names)
     if total is None:
         return names
@@ -60,7 +68,7 @@ def inner_rails(names):
     """The rails already inside the module input rail (empty when there is none)."""
     names = list(names)
     kept = set(summed_rails(names))
-    return [name for name in names if name not in kept]
+    return [name for name in names if name not in kept and not is_regeneration_rail(name)]
 
 
 def total_power_w(values_w):
@@ -73,6 +81,10 @@ def check_rail_set(names, param='~rails'):
     # type: (Iterable[str], str) -> None
     """Refuse a metered rail list with a module input beside rails inside it (RailSetError)."""
     names = list(names)
+    returned = [name for name in names if is_regeneration_rail(name)]
+    if returned:
+        raise RailSetError('%s: %s is power flowing back into the supply (regeneration), not drawn: metering '
+                           'it as a rail would count it as consumption' % (param, ', '.join(returned)))
     inner = inner_rails(names)
     if inner:
         total = module_input_rail(names)

@@ -559,14 +559,17 @@ def set_ina3221_hwmon_rails(sysfs_root, rails_w, voltage_v=5.0):
 
 
 # ====================================================================== INA260, hwmon (ina2xx) and SMBus
-def make_ina260_hwmon_tree(sysfs_root, power_w=6.0, voltage_v=12.0, device='1-0045', with_power_file=True):
-    # type: (str, float, float, str, bool) -> str
-    """ina2xx hwmon tree for an INA260: name, in1_input (mV), curr1_input (mA), power1_input (uW).
+def make_ina260_hwmon_tree(sysfs_root, power_w=6.0, voltage_v=12.0, device='1-0045', with_power_file=True,
+                           chip='ina260'):
+    # type: (str, float, float, str, bool, str) -> str
+    """ina2xx hwmon tree for an INA260: name, in1_input (mV), curr1_input (mA, signed), power1_input (uW,
+    |I| x V as the chip's power register). Layout: Documentation/hwmon/ina2xx.rst. chip: the hwmon name
+    (the driver also serves ina219, ina226, ina230 ...). A negative power_w is regeneration.
 
     Returns <driver> (sysfs_root/bus/i2c/drivers/ina2xx).
     """
     hwmon = _hwmon_dir(sysfs_root, 'ina2xx', device)
-    _write(os.path.join(hwmon, 'name'), 'ina260')
+    _write(os.path.join(hwmon, 'name'), chip)
     set_ina260_hwmon(sysfs_root, power_w, voltage_v, device, with_power_file)
     return os.path.join(sysfs_root, 'bus', 'i2c', 'drivers', 'ina2xx')
 
@@ -581,7 +584,7 @@ def set_ina260_hwmon(sysfs_root, power_w, voltage_v=12.0, device='1-0045', with_
     _write(os.path.join(hwmon, 'in1_input'), int(round(voltage_v * 1e3)))
     _write(os.path.join(hwmon, 'curr1_input'), int(round(power_w / voltage_v * 1e3)))
     if with_power_file:
-        _write(power_path, int(round(power_w * 1e6)))
+        _write(power_path, int(round(abs(power_w) * 1e6)))
 
 
 INA260_MANUFACTURER_ID = 0x5449
@@ -601,6 +604,7 @@ class FakeIna260Bus(object):
         self.address = address
         self.registers = {0x00: 0x6127, 0xFE: manufacturer_id, 0xFF: die_id}  # type: Dict[int, int]
         self.reads = 0
+        self.writes = []  # type: List[Tuple[int, int]]
         self.closed = False
         self._failures_left = 0
         self.set_measurement(voltage_v, current_a, power_w)
@@ -631,6 +635,18 @@ class FakeIna260Bus(object):
         self.reads += 1
         value = self.registers[register]
         return ((value & 0xFF) << 8) | (value >> 8)   # the chip sends MSB first; SMBus words are LSB first
+
+    def write_word_data(self, address, register, word):
+        # type: (int, int, int) -> None
+        """Like smbus2: word LSB first. Only the configuration register 0x00 is writable."""
+        if self.closed:
+            raise OSError(errno.EBADF, 'bus closed')
+        if address != self.address:
+            raise OSError(errno.ENXIO, 'No such device or address')
+        if register != 0x00:
+            raise OSError(errno.EIO, 'Input/output error')
+        self.registers[0x00] = ((word & 0xFF) << 8) | ((word >> 8) & 0xFF)
+        self.writes.append((register, self.registers[0x00]))
 
     def close(self):
         # type: () -> None

@@ -230,14 +230,97 @@ def test_ina260_hwmon_several_devices_and_device_filter(sysfs):
         Ina260Hwmon(driver, device='1-0046')
 
 
+def test_ina260_hwmon_takes_only_chips_named_ina260(sysfs, caplog):
+    """The ina2xx driver serves INA219/226/230 too: another unit's board sensor is not the motors."""
+    caplog.set_level('INFO')
+    fs.make_ina260_hwmon_tree(sysfs, power_w=1.0, device='1-0040', chip='ina226')
+    driver = fs.make_ina260_hwmon_tree(sysfs, power_w=2.0, device='1-0045')
+    assert Ina260Hwmon(driver).read_rails() == {'MOTORS': 2.0}
+    assert '1-0040 (ina226)' in caplog.text
+
+
+def test_ina2xx_without_an_ina260_is_no_motors_rail(sysfs):
+    driver = fs.make_ina260_hwmon_tree(sysfs, power_w=1.0, device='1-0040', chip='ina219')
+    with pytest.raises(InaDeviceError, match=r'no INA260 \(the ina2xx driver serves 1-0040 \(ina219\)\)'):
+        Ina260Hwmon(driver)
+    assert discover_rail_readers(sysfs) == []
+
+
+@pytest.mark.parametrize('with_power_file', [True, False])
+def test_ina260_hwmon_regeneration_is_not_consumption(sysfs, with_power_file):
+    driver = fs.make_ina260_hwmon_tree(sysfs, power_w=6.0, voltage_v=12.0, with_power_file=with_power_file)
+    reader = Ina260Hwmon(driver, regeneration_rail=True)
+    assert reader.rail_names() == ['MOTORS', 'MOTORS_REGEN']
+    assert reader.read_rails() == {'MOTORS': 6.0, 'MOTORS_REGEN': 0.0}
+    fs.set_ina260_hwmon(sysfs, -3.0, voltage_v=12.0)           # braking: 250 mA back into the battery
+    assert reader.read_rails() == {'MOTORS': 0.0, 'MOTORS_REGEN': 3.0}
+    state = reader.regeneration()['MOTORS']
+    assert (state.samples, state.regenerating_samples, state.peak_w) == (2, 1, 3.0)
+
+
+# ---------------------------------------------------------------------- INA260 regeneration and averaging
+def test_i2c_regeneration_is_counted_and_can_be_its_own_rail():
+    bus = fs.FakeIna260Bus(address=0x45, voltage_v=24.0, current_a=2.0)
+    ina = Ina260I2c(address=0x45, smbus_factory=lambda number: bus, regeneration_rail=True)
+    assert ina.read_rails() == {'MOTORS': 48.0, 'MOTORS_REGEN': 0.0}
+    bus.set_measurement(24.0, -1.0)
+    assert ina.read_rails() == {'MOTORS': 0.0, 'MOTORS_REGEN': 24.0}
+    assert ina.regeneration()['MOTORS'].regenerating_samples == 1
+
+
+def test_a_requested_regen_rail_turns_it_on_and_rail_sets_never_sum_it(sysfs):
+    from pecc_ros1.hardware import rail_sets
+    bus = fs.FakeIna260Bus(address=0x45, voltage_v=24.0, current_a=-1.0)
+    reader = open_rail_reader(sysfs, rails=['MOTORS', 'MOTORS_REGEN'], ina260_address=0x45,
+                              smbus_factory=lambda number: bus)
+    values = reader.read_rails()
+    assert values == {'MOTORS': 0.0, 'MOTORS_REGEN': 24.0}
+    assert rail_sets.total_power_w(values) == 0.0
+    with pytest.raises(rail_sets.RailSetError, match='MOTORS_REGEN is power flowing back'):
+        rail_sets.check_rail_set(['MOTORS', 'MOTORS_REGEN'])
+
+
+@pytest.mark.parametrize('period_s, averages, conversion_s, word', [
+    (0.02, 16, 588e-6, 0x64DF),      # 50 Hz: 16 x 2 x 0.588 ms = 18.8 ms of each 20 ms
+    (0.1, 128, 332e-6, 0x6897),      # 10 Hz: 128 x 2 x 0.332 ms = 85 ms
+    (0.0001, 1, 140e-6, 0x6007),     # faster than one conversion pair: no averaging
+])
+def test_ina260_averaging_fills_the_polling_period(period_s, averages, conversion_s, word):
+    from pecc_ros1.hardware.ina import ina260_averaging, ina260_config_word
+    assert ina260_averaging(period_s) == (averages, conversion_s)
+    assert ina260_config_word(averages, conversion_s) == word
+
+
+def test_i2c_sets_the_configuration_register_at_open():
+    bus = fs.FakeIna260Bus(address=0x45)
+    assert bus.registers[0x00] == 0x6127                      # power-on: no averaging, 1.1 ms
+    ina = Ina260I2c(address=0x45, smbus_factory=lambda number: bus, poll_period_s=0.02)
+    assert bus.writes == [(0x00, 0x64DF)] and ina.config_word == 0x64DF
+    Ina260I2c(address=0x45, smbus_factory=lambda number: bus, configure=False)
+    assert len(bus.writes) == 1
+
+
+def test_a_failed_configuration_write_warns_and_reads_on(caplog):
+    bus = fs.FakeIna260Bus(address=0x45)
+
+    def refuse(address, register, word):
+        raise OSError(errno.EREMOTEIO, 'Remote I/O error')
+    bus.write_word_data = refuse
+    ina = Ina260I2c(address=0x45, smbus_factory=lambda number: bus)
+    assert ina.config_word is None and 'averaging not set' in caplog.text
+    assert ina.read_rails() == {'MOTORS': 6.0}
+
+
 # ---------------------------------------------------------------------- INA260, SMBus
 def test_i2c_decodes_swapped_words_and_signed_current():
     bus = fs.FakeIna260Bus(address=0x40, voltage_v=12.0, current_a=-0.5)
     ina = Ina260I2c(bus=1, address=0x40, smbus_factory=lambda number: bus)
     assert ina.read_bus_voltage_v() == 12.0
     assert ina.read_current_a() == -0.5
-    assert ina.read_power_w() == 6.0
-    assert ina.read_rails() == {'MOTORS': 6.0} and ina.rail_names() == ['MOTORS']
+    assert ina.read_power_w() == 6.0                        # the chip's register: |I| x V
+    assert ina.read_signed_power_w() == -6.0
+    assert ina.read_rails() == {'MOTORS': 0.0} and ina.rail_names() == ['MOTORS']   # nothing drawn
+    assert ina.regeneration()['MOTORS'].last_w == 6.0
     bus.set_measurement(24.0, 15.0)
     assert ina.read_rails() == {'MOTORS': 360.0}
 
@@ -249,7 +332,7 @@ def test_i2c_byte_order_against_raw_words():
         def read_word_data(self, address, register):
             return self.words[register]
 
-    ina = Ina260I2c(smbus_factory=lambda number: RawBus())
+    ina = Ina260I2c(smbus_factory=lambda number: RawBus(), configure=False)
     assert ina.read_current_a() == -1.28                  # 0xFC00 = -1024 LSB x 1.25 mA
     assert ina.read_bus_voltage_v() == 12.0               # 0x2580 = 9600 LSB
     assert ina.read_power_w() == 6.0                      # 0x0258 = 600 LSB
