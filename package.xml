@@ -51,7 +51,7 @@
   <!-- Not declared, because rosdep has no key for them: PuLP (only for the reference MILP solver,
        `pip install pulp`) and torch (only for training models: python3-pytorch-pip pulls torchvision
        too; on a Jetson use NVIDIA's wheel). The node needs neither. Nor dask/distributed: only
-       pecc_evaluate --scheduler imports them (dev side, requirements.txt). -->
+       pecc_evaluate with a scheduler imports them (dev side, requirements.txt). -->
 
   <test_depend>rostest</test_depend>
   <test_depend condition="$ROS_PYTHON_VERSION == 3">python3-pytest</test_depend>
