@@ -15,7 +15,7 @@ disjoint intervals [start, end) of course arc with a speed limit each:
 """
 import bisect
 import math
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Set, Tuple
 
 from pecc_ros1.sim.params import SimParams
 from pecc_ros1.sim.routes import Route, unknown_obstacles
@@ -74,7 +74,7 @@ class Course(object):
     def _splice_detours(self):
         # type: () -> Tuple[List[Tuple[float, float]], List[Tuple[int, int]]]
         """Route points with each detour's two offset corners inserted; index ranges of those corners."""
-        waypoints = [tuple(map(float, point)) for point in self.route.waypoints_xy_m]
+        waypoints = [(float(point[0]), float(point[1])) for point in self.route.waypoints_xy_m]
         by_segment = {}  # type: Dict[int, list]
         arc = 0.0
         for index, length in enumerate(self.route.segment_lengths_m):
@@ -160,7 +160,7 @@ class Course(object):
         Detours of obstacles not yet detected are left out (the plan follows the original route there).
         """
         index = min(bisect.bisect_right(self.cum_m, arc_m), len(self.points) - 1)
-        hidden = set()
+        hidden = set()  # type: Set[int]
         for first, last in self.window_inner[detected:]:
             hidden.update(range(first - 1, last + 2))   # the detour's 4 points: the plan runs straight
         start = self.pose_at(arc_m, 0.0)[:2]

@@ -6,7 +6,7 @@ catch up, so the sim runs slower than asked for a while rather than in a burst; 
 The clock and the sleep are injectable for tests.
 """
 import time
-from typing import Callable
+from typing import Callable, Optional
 
 
 class Pacer(object):
@@ -19,7 +19,7 @@ class Pacer(object):
         self.max_lag_s = float(max_lag_s)
         self._clock = clock
         self._sleep = sleep
-        self._wall0 = None  # type: float
+        self._wall0 = None  # type: Optional[float]
         self._sim0 = 0.0
         self.lag_events = 0
         self.slept_s = 0.0

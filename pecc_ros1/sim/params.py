@@ -8,7 +8,7 @@ camera, calibrated so that profiling the simulator over the paper's grid reprodu
 figures (see pecc_ros1.profiling.reference and test/unit/test_sim_calibration.py).
 """
 import math
-from typing import Dict
+from typing import Dict, Tuple
 
 
 class SimParams(object):
@@ -88,7 +88,7 @@ class SimParams(object):
     noise_rel = 0.02              # relative std of a rail reading
     noise_abs_w = 0.02            # absolute std of a rail reading
 
-    _NAMES = None  # filled below
+    _NAMES = ()  # type: Tuple[str, ...]  # filled below
 
     def __init__(self, **overrides):
         unknown = sorted(set(overrides) - set(self._NAMES))

@@ -13,7 +13,7 @@ controllers on one seed meet the same obstacles.
 import collections
 import math
 import random
-from typing import Dict, List, Sequence, Tuple, Union
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -189,7 +189,7 @@ def _segment_of(route, arc_m):
 
 
 def unknown_obstacles(route, seed, count=None):
-    # type: (Union[str, Route], int, int) -> List[UnknownObstacle]
+    # type: (Union[str, Route], int, Optional[int]) -> List[UnknownObstacle]
     """The obstacles absent from the map that seed puts on route, sorted along it.
 
     count: how many to place (default: drawn from 0..route.max_unknown_obstacles by the seed). Depends

@@ -23,7 +23,7 @@ task's ground truth (true_energy_j) is its AgrSim's, from acceptance to the end.
 """
 import collections
 import math
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple, Union
 
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.drive import SensorNoise
@@ -127,7 +127,7 @@ class SimSession(object):
     def __init__(self, default_route='PT', seed=0, seed_increment=0, params=None, f_hz=DEFAULT_F_HZ,
                  s_max_mps=DEFAULT_S_MAX_MPS, obstacle_count=None, goal_tolerance_m=0.5,
                  unmatched_goal='straight'):
-        # type: (object, int, int, Optional[SimParams], float, float, Optional[int], float, str) -> None
+        # type: (Union[str, Route], int, int, Optional[SimParams], float, float, Optional[int], float, str) -> None
         if unmatched_goal not in UNMATCHED_GOAL_POLICIES:
             raise ValueError('unmatched_goal %r: one of %s' % (unmatched_goal, ', '.join(UNMATCHED_GOAL_POLICIES)))
         if not (math.isfinite(goal_tolerance_m) and goal_tolerance_m > 0.0):
@@ -339,8 +339,9 @@ class SimSession(object):
                 finished = self._end_task(OUTCOME_SUCCEEDED if sim.succeeded else OUTCOME_ABORTED)
                 self._add_idle_energy(dt_s - (sim.time_s - before_s))
         self.time_s += dt_s
-        cycles = [cycle._replace(scan_stamp_s=cycle.scan_stamp_s + task.start_s,
-                                 cmd_stamp_s=cycle.cmd_stamp_s + task.start_s) for cycle in self._cycles]
+        start_s = 0.0 if task is None else task.start_s   # idle: no cycles
+        cycles = [cycle._replace(scan_stamp_s=cycle.scan_stamp_s + start_s,
+                                 cmd_stamp_s=cycle.cmd_stamp_s + start_s) for cycle in self._cycles]
         del self._cycles[:]
         return SessionEvents(cycles, replanned, finished)
 
@@ -367,6 +368,8 @@ class SimSession(object):
     def _end_task(self, outcome):
         # type: (str) -> Dict[str, object]
         task = self._task
+        if task is None:
+            raise RuntimeError('no task in progress')
         sim = task.sim
         self._idle_pose = self.pose
         self._idle_obstacles = self.obstacles_xyr
