@@ -19,9 +19,12 @@ must be UTF-8 text (a leading BOM is accepted) of at most MAX_PROFILE_BYTES.
 import csv
 import io
 import math
+import os
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
+
+from pecc_ros1.pair_grid import MAX_PLAUSIBLE_F_HZ, MIN_PLAUSIBLE_F_HZ
 
 REQUIRED_COLUMNS = ('f_hz', 's_max', 'power_w', 'rd_m')
 # Extra columns that calibration and the oracle read: a bad cell there is an error, not a text column.
@@ -29,10 +32,13 @@ NUMERIC_EXTRA_COLUMNS = ('avg_speed_mps', 'latency_mean_s')
 
 
 # Plausible (low, high) per field; low is exclusive for f_hz, s_max and power_w, inclusive for rd_m.
-PLAUSIBLE_RANGES = {'f_hz': (1e7, 1e10), 's_max': (0.01, 10.0), 'power_w': (0.0, 2000.0), 'rd_m': (0.0, 100.0)}
+PLAUSIBLE_RANGES = {'f_hz': (MIN_PLAUSIBLE_F_HZ, MAX_PLAUSIBLE_F_HZ), 's_max': (0.01, 10.0), 'power_w': (0.0, 2000.0),
+                    'rd_m': (0.0, 100.0)}
 UNITS = {'f_hz': 'Hz', 's_max': 'm/s', 'power_w': 'W', 'rd_m': 'm'}
 # A 16 x 51 table is ~40 kB; 16 MiB is ~300 000 pairs, far more than a decision can sweep at each tick.
 MAX_PROFILE_BYTES = 16 * 1024 * 1024
+# The shipped reference profile, relative to the package's directory.
+REFERENCE_PROFILE = os.path.join('config', 'profiles', 'xavier_reference.csv')
 
 
 class ProfileError(ValueError):
@@ -202,6 +208,22 @@ class Profile(object):
         # type: (str) -> None
         with io.open(path, 'w', encoding='utf-8') as stream:
             stream.write(self.to_csv_text())
+
+
+def default_profile_path():
+    # type: () -> str
+    """The package's reference profile: in the source tree (a devel space runs the sources), else in an
+    install space's share/pecc_ros1, else in a pecc_ros1 on ROS_PACKAGE_PATH; the source tree's path when
+    none has it (loading it then names the missing file). Found by path, not rospkg: the core imports no ROS."""
+    package_dir = os.path.dirname(os.path.abspath(__file__))
+    source = os.path.join(os.path.dirname(package_dir), REFERENCE_PROFILE)
+    # an install space: <prefix>/lib/python3/dist-packages/pecc_ros1
+    prefix = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(package_dir))))
+    candidates = [source, os.path.join(prefix, 'share', 'pecc_ros1', REFERENCE_PROFILE)]
+    for root in os.environ.get('ROS_PACKAGE_PATH', '').split(os.pathsep):
+        if root:
+            candidates += [os.path.join(root, REFERENCE_PROFILE), os.path.join(root, 'pecc_ros1', REFERENCE_PROFILE)]
+    return next((path for path in candidates if os.path.isfile(path)), source)
 
 
 def read_text(path, max_bytes, what, error_type):

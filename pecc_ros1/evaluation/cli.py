@@ -24,26 +24,9 @@ from typing import Callable, Dict, List, Optional, Sequence
 from pecc_ros1.evaluation import grid, metrics
 from pecc_ros1.evaluation.cluster import parse_scheduler
 from pecc_ros1.evaluation.worlds import WorldError, worlds_from_args, write_outputs
-from pecc_ros1.profile import Profile, ProfileError
+from pecc_ros1.profile import Profile, ProfileError, default_profile_path
 
 LOG = logging.getLogger(__name__)
-
-PROFILE_RELATIVE = os.path.join('config', 'profiles', 'xavier_reference.csv')
-
-
-def default_profile_path():
-    # type: () -> str
-    """config/profiles/xavier_reference.csv of this package (source tree, else the installed share dir)."""
-    source = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
-                          PROFILE_RELATIVE)
-    if os.path.isfile(source):
-        return source
-    try:
-        import rospkg  # installed space: the profile lives in share/pecc_ros1
-        return os.path.join(rospkg.RosPack().get_path('pecc_ros1'), PROFILE_RELATIVE)
-    except Exception:  # no rospkg or no such package: report the source path as missing
-        return source
-
 
 def _split(values):
     # type: (Sequence[str]) -> List[str]

@@ -15,8 +15,9 @@ The saved format is one JSON file (torch-free, readable on the robot with numpy 
      "activation": "tanh", "layers": [{"weight": [[..]], "bias": [..]}, ...],
      "training": {MAE, MAPE, data hash, seed, date, ...}}
 
-Each weight is (outputs x inputs), as torch.nn.Linear stores it. Training lives in
-pecc_ros1.models.training (it imports torch lazily); this module never imports torch.
+Each weight is (outputs x inputs), as torch.nn.Linear stores it. MlpModel.fit prepares the data here and
+trains with torch in pecc_ros1.models.mlp_torch, imported only then: loading and predicting never import
+torch. The training around it (splits, reports, plots) is pecc_ros1.models.training.
 """
 import io
 import json
@@ -35,6 +36,10 @@ ACTIVATIONS = {
     'relu': lambda values: np.maximum(values, 0.0),
 }
 OUTPUT_TRANSFORMS = ('identity', 'log')
+DEFAULT_HIDDEN = (64, 64)
+DEFAULT_EPOCHS = 1500
+DEFAULT_LR = 0.01
+DEFAULT_ACTIVATION = 'tanh'
 
 Layer = Tuple[np.ndarray, np.ndarray]
 
@@ -92,11 +97,39 @@ class MlpModel(PairModel):
         return np.exp(value) if self.output_transform == 'log' else value
 
     @classmethod
-    def fit(cls, f_hz, s_max_mps, values, target, seed=0, progress=False, **options):
-        # type: (np.ndarray, np.ndarray, np.ndarray, str, int, bool, Any) -> MlpModel
-        """Train on one value per run; options: hidden, epochs, lr, activation, output_transform."""
-        from pecc_ros1.models import training  # lazily: only training needs torch
-        return training.fit_mlp(f_hz, s_max_mps, values, target, seed=seed, progress=progress, **options)
+    def fit(cls, f_hz, s_max_mps, values, target, seed=0, progress=False, hidden=DEFAULT_HIDDEN,
+            epochs=DEFAULT_EPOCHS, lr=DEFAULT_LR, activation=DEFAULT_ACTIVATION, output_transform='auto',
+            progress_label=None):
+        # type: (np.ndarray, np.ndarray, np.ndarray, str, int, bool, Sequence[int], int, float, str, str, Optional[str]) -> MlpModel
+        """Train on one value per run with torch (Adam, MSE, full batch, cosine-decayed lr); the model
+        returned is torch-free.
+
+        output_transform 'auto' trains on log(values) when all values are positive: the loss then weighs
+        relative errors, so small reaction distances are fitted as well as large ones.
+        """
+        inputs = np.stack([np.asarray(f_hz, float), np.asarray(s_max_mps, float)], axis=1)
+        values = np.asarray(values, dtype=float)
+        if inputs.shape[0] != values.size or values.size == 0:
+            raise ModelError('fit_mlp(%s): %d inputs for %d values' % (target, inputs.shape[0], values.size))
+        if int(epochs) < 1:
+            raise ModelError('fit_mlp(%s): epochs must be at least 1, got %r' % (target, epochs))
+        transform = _choose_transform(output_transform, values, target)
+        outputs = np.log(values) if transform == 'log' else values
+        input_offset, input_scale = _standardisation(inputs)
+        output_offset, output_scale = _standardisation(outputs[:, None])
+        model = cls(target, _initial_layers(hidden), activation, input_offset, input_scale,
+                    float(output_offset[0]), float(output_scale[0]), transform)
+        from pecc_ros1.models import mlp_torch  # lazily: only training needs torch
+        layers, loss_value, torch_version = mlp_torch.train_layers(
+            model.normalise_inputs(inputs), (outputs - model.output_offset) / model.output_scale, hidden, activation,
+            epochs, lr, seed, progress, progress_label or target)
+        if not math.isfinite(loss_value):
+            raise ModelError('fit_mlp(%s): training diverged (loss %r); try a lower lr' % (target, loss_value))
+        model.layers = layers
+        model.training = {'hidden': list(hidden), 'epochs': int(epochs), 'lr': float(lr), 'activation': activation,
+                          'optimiser': 'Adam', 'loss': 'mse', 'final_loss_normalised': loss_value,
+                          'torch_version': torch_version}
+        return model
 
     # ------------------------------------------------------------------ persistence
     def to_json_dict(self):
@@ -169,6 +202,35 @@ class MlpModel(PairModel):
             output_transform=_field(document, 'output_transform', str, source),
             training=training,
             source=source)
+
+
+def _initial_layers(hidden):
+    # type: (Sequence[int]) -> List[Layer]
+    """Zero placeholders of the right shapes, so the model validates before training fills it."""
+    sizes = [len(INPUT_NAMES)] + [int(h) for h in hidden] + [1]
+    return [(np.zeros((sizes[i + 1], sizes[i])), np.zeros(sizes[i + 1])) for i in range(len(sizes) - 1)]
+
+
+def _standardisation(columns):
+    # type: (np.ndarray) -> Tuple[np.ndarray, np.ndarray]
+    offset = np.mean(columns, axis=0)
+    scale = np.std(columns, axis=0)
+    # A constant column (one frequency profiled) keeps a scale of its own magnitude: inputs stay O(1).
+    constant = scale <= 1e-12 * np.maximum(np.abs(offset), 1.0)
+    scale[constant] = np.maximum(np.abs(offset[constant]), 1.0)
+    return offset, scale
+
+
+def _choose_transform(requested, values, target):
+    # type: (str, np.ndarray, str) -> str
+    if requested == 'auto':
+        return 'log' if np.all(values > 0) else 'identity'
+    if requested == 'log' and np.any(values <= 0):
+        raise ModelError('fit_mlp(%s): output_transform log needs positive values' % target)
+    if requested not in ('log', 'identity'):
+        raise ModelError("fit_mlp(%s): output_transform must be 'auto', 'log' or 'identity', got %r"
+                         % (target, requested))
+    return requested
 
 
 def _validate(model, source):

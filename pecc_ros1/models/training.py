@@ -7,8 +7,8 @@ the table interpolates between profiled pairs. Errors are measured against each 
 (the value the table stands for); run_noise_mae, the runs' spread around their pair mean, is the floor no
 model can beat. By default the returned model is refitted on all pairs after validation.
 
-torch is imported inside the functions that train (torch 1.10 API), matplotlib (Agg) inside plotting:
-importing this module stays cheap and torch-free.
+The default model fits itself (MlpModel.fit, torch in pecc_ros1.models.mlp_torch); matplotlib (Agg) is
+imported inside plotting: importing this module stays cheap and torch-free.
 """
 import datetime
 import hashlib
@@ -20,22 +20,11 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from pecc_ros1.models.base import ModelError, check_model, predict_checked
-from pecc_ros1.models.mlp import INPUT_NAMES, MlpModel
+from pecc_ros1.models.mlp import DEFAULT_ACTIVATION, DEFAULT_EPOCHS, DEFAULT_HIDDEN, DEFAULT_LR, MlpModel
 # lookup_table is re-exported: its home is table, one implementation for train_models, models_table and the node.
 from pecc_ros1.models.table import UNITS, lookup_table  # noqa: F401
-from pecc_ros1.progress import ProgressBar
 
 LOGGER = logging.getLogger(__name__)
-
-DEFAULT_HIDDEN = (64, 64)
-DEFAULT_EPOCHS = 1500
-DEFAULT_LR = 0.01
-DEFAULT_ACTIVATION = 'tanh'
-# Cosine decay to this fraction of lr: large steps early, fine convergence at the end.
-FINAL_LR_FRACTION = 0.01
-# One thread: these matrices are tiny, and two threads spin-waiting on a shared 2-core machine made a
-# 1.5 s fit take 28 s when another process was busy (measured); one thread is as fast when idle.
-TRAINING_THREADS = 1
 
 Samples = Tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -157,127 +146,6 @@ def train_mlp(runs, target, hidden=DEFAULT_HIDDEN, epochs=DEFAULT_EPOCHS, lr=DEF
     """The default model (MlpModel) trained on runs' target; see train_model for the report."""
     return train_model(MlpModel, runs, target, seed=seed, val_fraction=val_fraction, progress=progress,
                        refit=refit, hidden=tuple(hidden), epochs=epochs, lr=lr, activation=activation)
-
-
-def fit_mlp(f_hz, s_max_mps, values, target, seed=0, progress=False, hidden=DEFAULT_HIDDEN,
-            epochs=DEFAULT_EPOCHS, lr=DEFAULT_LR, activation=DEFAULT_ACTIVATION, output_transform='auto',
-            progress_label=None):
-    # type: (np.ndarray, np.ndarray, np.ndarray, str, int, bool, Sequence[int], int, float, str, str, Optional[str]) -> MlpModel
-    """Fit an MlpModel with torch (Adam, MSE, full batch, cosine-decayed lr) and return it torch-free.
-
-    output_transform 'auto' trains on log(values) when all values are positive: the loss then weighs
-    relative errors, so small reaction distances are fitted as well as large ones.
-    """
-    import torch  # lazily: the node and the table builder never need it
-
-    inputs = np.stack([np.asarray(f_hz, float), np.asarray(s_max_mps, float)], axis=1)
-    values = np.asarray(values, dtype=float)
-    if inputs.shape[0] != values.size or values.size == 0:
-        raise ModelError('fit_mlp(%s): %d inputs for %d values' % (target, inputs.shape[0], values.size))
-    if int(epochs) < 1:
-        raise ModelError('fit_mlp(%s): epochs must be at least 1, got %r' % (target, epochs))
-    transform = _choose_transform(output_transform, values, target)
-    outputs = np.log(values) if transform == 'log' else values
-    input_offset, input_scale = _standardisation(inputs)
-    output_offset, output_scale = _standardisation(outputs[:, None])
-    template = MlpModel(target, _initial_layers(hidden), activation, input_offset, input_scale,
-                        float(output_offset[0]), float(output_scale[0]), transform)
-
-    previous_threads = torch.get_num_threads()
-    torch.set_num_threads(TRAINING_THREADS)
-    try:
-        network, loss_value = _train_network(torch, template, inputs, outputs, hidden, activation, epochs, lr,
-                                             seed, progress, progress_label or target)
-    finally:
-        torch.set_num_threads(previous_threads)
-    if not math.isfinite(loss_value):
-        raise ModelError('fit_mlp(%s): training diverged (loss %r); try a lower lr' % (target, loss_value))
-    template.layers = _layers_of(network)
-    template.training = {'hidden': list(hidden), 'epochs': int(epochs), 'lr': float(lr), 'activation': activation,
-                         'optimiser': 'Adam', 'loss': 'mse', 'final_loss_normalised': loss_value,
-                         'torch_version': str(torch.__version__)}
-    return template
-
-
-def _train_network(torch, template, inputs, outputs, hidden, activation, epochs, lr, seed, progress, label):
-    """Adam on the MSE of the standardised outputs, full batch; returns (network, final loss)."""
-    torch.manual_seed(seed)  # the weights' initialisation; the split uses its own RandomState(seed)
-    network = _torch_network(torch, hidden, activation)
-    x = torch.from_numpy(template.normalise_inputs(inputs))
-    y = torch.from_numpy((outputs - template.output_offset) / template.output_scale)
-    optimiser = torch.optim.Adam(network.parameters(), lr=lr)
-    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=int(epochs), eta_min=lr * FINAL_LR_FRACTION)
-    bar = ProgressBar(int(epochs), label) if progress else None
-    loss_value = float('nan')
-    for epoch in range(int(epochs)):
-        optimiser.zero_grad()
-        loss = torch.nn.functional.mse_loss(network(x).squeeze(1), y)
-        loss.backward()
-        optimiser.step()
-        schedule.step()
-        loss_value = float(loss.item())
-        if bar is not None:
-            bar.update(epoch + 1, 'loss %.2e' % loss_value)
-    if bar is not None:
-        bar.close()
-    return network, loss_value
-
-
-def _torch_network(torch, hidden, activation):
-    layers = []
-    width = len(INPUT_NAMES)
-    for size in hidden:
-        layers.append(torch.nn.Linear(width, int(size)))
-        layers.append(torch.nn.Tanh() if activation == 'tanh' else torch.nn.ReLU())
-        width = int(size)
-    layers.append(torch.nn.Linear(width, 1))
-    return torch.nn.Sequential(*layers).double()
-
-
-def torch_network_from(model):
-    # type: (MlpModel) -> Any
-    """A torch module computing model's raw network output (used to check the numpy forward pass)."""
-    import torch
-    network = _torch_network(torch, model.hidden_sizes, model.activation)
-    linears = [m for m in network if isinstance(m, torch.nn.Linear)]
-    with torch.no_grad():
-        for linear, (weight, bias) in zip(linears, model.layers):
-            linear.weight.copy_(torch.from_numpy(weight))
-            linear.bias.copy_(torch.from_numpy(bias))
-    return network
-
-
-def _layers_of(network):
-    import torch
-    return [(m.weight.detach().cpu().numpy().astype(float), m.bias.detach().cpu().numpy().astype(float))
-            for m in network if isinstance(m, torch.nn.Linear)]
-
-
-def _initial_layers(hidden):
-    # Zero placeholders of the right shapes, so the template model validates before training fills it.
-    sizes = [len(INPUT_NAMES)] + [int(h) for h in hidden] + [1]
-    return [(np.zeros((sizes[i + 1], sizes[i])), np.zeros(sizes[i + 1])) for i in range(len(sizes) - 1)]
-
-
-def _standardisation(columns):
-    # type: (np.ndarray) -> Tuple[np.ndarray, np.ndarray]
-    offset = np.mean(columns, axis=0)
-    scale = np.std(columns, axis=0)
-    # A constant column (one frequency profiled) keeps a scale of its own magnitude: inputs stay O(1).
-    constant = scale <= 1e-12 * np.maximum(np.abs(offset), 1.0)
-    scale[constant] = np.maximum(np.abs(offset[constant]), 1.0)
-    return offset, scale
-
-
-def _choose_transform(requested, values, target):
-    # type: (str, np.ndarray, str) -> str
-    if requested == 'auto':
-        return 'log' if np.all(values > 0) else 'identity'
-    if requested == 'log' and np.any(values <= 0):
-        raise ModelError('fit_mlp(%s): output_transform log needs positive values' % target)
-    if requested not in ('log', 'identity'):
-        raise ModelError("fit_mlp(%s): output_transform must be 'auto', 'log' or 'identity', got %r" % (target, requested))
-    return requested
 
 
 # ---------------------------------------------------------------------- plots

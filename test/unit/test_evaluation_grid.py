@@ -47,7 +47,7 @@ def test_a_constant_pair_run_through_the_controller_is_the_oracles_run_of_that_p
 
 
 def _default_profile_path():
-    from pecc_ros1.evaluation.cli import default_profile_path
+    from pecc_ros1.profile import default_profile_path
     return default_profile_path()
 
 

@@ -7,9 +7,10 @@ import pytest
 from pecc_ros1.testing import synthetic
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.mlp import MlpModel
-from pecc_ros1.models.training import (ProgressBar, lookup_table, pair_means, plot_model, split_pairs,
-                                       train_mlp, training_samples)
+from pecc_ros1.models.training import (lookup_table, pair_means, plot_model, split_pairs, train_mlp,
+                                       training_samples)
 from pecc_ros1.profile import Profile
+from pecc_ros1.progress import ProgressBar
 
 pytest.importorskip('torch')
 

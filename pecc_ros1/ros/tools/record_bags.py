@@ -32,7 +32,7 @@ import threading
 import time
 from typing import Dict, List, Optional
 
-from pecc_ros1.ros.tools.processes import free_port, stop_process
+from pecc_ros1.ros.tools.processes import free_port, master_is_up, stop_process
 
 MAX_BAG_BYTES = 3 * 1024 * 1024
 LEAD_IN_S = 3.0  # sim seconds recorded before the first goal, once every topic reaches the recorder
@@ -114,15 +114,6 @@ def _wait(predicate, timeout_s, what):
             return
         time.sleep(0.05)
     raise RuntimeError('timed out after %.0f s waiting for %s' % (timeout_s, what))
-
-
-def _master_up(uri):
-    import rosgraph
-    try:
-        rosgraph.Master('/record_test_bags', master_uri=uri).getPid()
-        return True
-    except Exception:
-        return False
 
 
 def _recorder_missing(master, recorder='/record'):
@@ -353,7 +344,7 @@ def record(scenario, out_dir, speedup=4.0, say=print):
     partial = os.path.join(work_dir, scenario.name + '.bag')
     try:
         processes.start(['roscore', '-p', str(port)])
-        _wait(lambda: _master_up(uri), 30.0, 'roscore')
+        _wait(lambda: master_is_up(uri, '/record_test_bags'), 30.0, 'roscore')
         import rosgraph
         import rospy
         master = rosgraph.Master('/record_test_bags', master_uri=uri)

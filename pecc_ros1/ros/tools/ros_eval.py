@@ -273,8 +273,7 @@ def build_parser():
 
 def main(argv=None):
     from pecc_ros1.evaluation import grid
-    from pecc_ros1.evaluation.cli import default_profile_path
-    from pecc_ros1.profile import Profile
+    from pecc_ros1.profile import Profile, default_profile_path
     args = build_parser().parse_args(argv)
     profile_path = args.profile or default_profile_path()
     spec = grid.GridSpec(routes=args.routes, rd_des_m=args.rd_des, budget_factors=args.budget_factors,
