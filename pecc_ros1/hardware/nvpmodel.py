@@ -17,6 +17,15 @@ set_frequency(f_hz) picks the mode whose CPU cap is the smallest >= f (ties: mos
 lowest id) or follows an explicit {f_hz: mode id} mapping, and returns the cap it applied [Hz]. Caps are
 resolved against the cpufreq table when it can be read (1.45 GHz runs at 1.4208 GHz; no cap = the top
 entry), since the kernel can only run table frequencies.
+
+nvpmodel is not a frequency knob. A mode is a cap, a number of online cores and other clocks (GPU, EMC,
+DLA, TPC gating): on the AGX Xavier the caps the map picks come with 8 cores (1.19 GHz), 6 (1.42), 4
+(1.73), 2 (2.04) and 8 again (MAXN), and within a mode the governor still moves the clock between the
+mode's floor and its cap. A profile swept with cpufreq pinning (8 cores, fixed frequency) does not
+predict latency or power under NvpModel; decisions over it need a profile swept over the modes
+(profile_sweep with the nvpmodel backend). status() says what a mode does: its id and name, the cores
+online and the measured scaling_cur_freq, beside the cap. The other way is NvpModelCpuFreq: nvpmodel only
+enters the uncapped mode with the most cores (MAXN), and cpufreq pins the frequency there.
 """
 import logging
 import math
@@ -25,7 +34,7 @@ import subprocess
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from .cpufreq import DEFAULT_ROOT as DEFAULT_CPU_ROOT
-from .cpufreq import CpuFreq, CpuFreqError
+from .cpufreq import CpuFreq, CpuFreqError, CpuFreqSnapshot
 
 LOG = logging.getLogger(__name__)
 
@@ -109,6 +118,48 @@ class NvpModeState(object):
 
     def __repr__(self):
         return 'NvpModeState(%d, %r)' % (self.mode_id, self.name)
+
+
+class NvpModelStatus(object):
+    """What the robot runs under nvpmodel: the mode, the CPUs online and the measured frequency.
+
+    cur_freq_hz is scaling_cur_freq of the first active policy (what the kernel runs, governor and
+    thermal caps included), None when no cpufreq tree is readable; cap_hz the mode's CPU cap.
+    """
+
+    __slots__ = ('mode_id', 'name', 'online_cpus', 'cur_freq_hz', 'cap_hz', 'mode')
+
+    def __init__(self, mode_id, name, online_cpus, cur_freq_hz, cap_hz, mode=None):
+        # type: (int, str, Optional[List[int]], Optional[float], Optional[float], Optional[PowerMode]) -> None
+        self.mode_id = mode_id
+        self.name = name
+        self.online_cpus = online_cpus
+        self.cur_freq_hz = cur_freq_hz
+        self.cap_hz = cap_hz
+        self.mode = mode
+
+    def as_dict(self):
+        # type: () -> Dict[str, object]
+        return {'mode_id': self.mode_id, 'mode': self.name, 'cores_online': self.cores_online,
+                'online_cpus': self.online_cpus, 'cur_freq_hz': self.cur_freq_hz, 'cap_hz': self.cap_hz}
+
+    @property
+    def cores_online(self):
+        # type: () -> Optional[int]
+        return None if self.online_cpus is None else len(self.online_cpus)
+
+    def describe(self):
+        # type: () -> str
+        """'nvpmodel mode 2 MODE_15W: 4 cores online (0-3), running 1.19 GHz (scaling_cur_freq), cap 1.2 GHz'."""
+        cores = 'cores online unknown' if self.online_cpus is None else '%d cores online (%s)' % (
+            len(self.online_cpus), ','.join(str(cpu) for cpu in self.online_cpus))
+        running = 'running ?' if self.cur_freq_hz is None else 'running %.4g GHz (scaling_cur_freq)' % (
+            self.cur_freq_hz / 1e9)
+        cap = 'no cap' if self.cap_hz is None or math.isinf(self.cap_hz) else 'cap %.4g GHz' % (self.cap_hz / 1e9)
+        return 'nvpmodel mode %d %s: %s, %s, %s' % (self.mode_id, self.name, cores, running, cap)
+
+    def __repr__(self):
+        return 'NvpModelStatus(%s)' % self.describe()
 
 
 # ====================================================================== the conf file
@@ -254,7 +305,8 @@ class NvpModel(object):
         self.verify = verify
         modes, self.default_mode_id = load_nvpmodel_conf(conf_path)
         self.modes = {mode.mode_id: mode for mode in modes}  # type: Dict[int, PowerMode]
-        self._table_hz = self._read_table(cpufreq_root)
+        self._cpufreq = self._open_cpufreq(cpufreq_root)
+        self._table_hz = self._read_table(self._cpufreq)
         self._initial = None  # type: Optional[NvpModeState]
         self.reboot_modes = self._modes_needing_reboot()  # type: List[int]
         if mode_for_f_hz:
@@ -297,12 +349,23 @@ class NvpModel(object):
         return excluded
 
     @staticmethod
-    def _read_table(cpufreq_root):
-        # type: (Optional[str]) -> Optional[List[float]]
+    def _open_cpufreq(cpufreq_root):
+        # type: (Optional[str]) -> Optional[CpuFreq]
         if cpufreq_root is None:
             return None
         try:
-            return CpuFreq(cpufreq_root).available_frequencies_hz()
+            return CpuFreq(cpufreq_root)
+        except CpuFreqError as error:
+            LOG.warning('nvpmodel: CPU caps used as written in the conf, frequency not measured (%s)', error)
+            return None
+
+    @staticmethod
+    def _read_table(cpufreq):
+        # type: (Optional[CpuFreq]) -> Optional[List[float]]
+        if cpufreq is None:
+            return None
+        try:
+            return cpufreq.available_frequencies_hz()
         except CpuFreqError as error:
             LOG.warning('nvpmodel: CPU caps used as written in the conf (%s)', error)
             return None
@@ -385,10 +448,11 @@ class NvpModel(object):
         self.set_mode(mode_id)
         return cap_hz
 
-    def current_frequency_hz(self):
-        # type: () -> float
-        """The cap [Hz] of the current mode (as resolved for set_frequency); NvpModelError if it has none."""
-        state = self.query()
+    def cap_frequency_hz(self, state=None):
+        # type: (Optional[NvpModeState]) -> float
+        """The CPU cap [Hz] of the current mode (as resolved for set_frequency): a limit, not what runs;
+        NvpModelError if it has none."""
+        state = state or self.query()
         for cap_hz, mode_id in self._choices:
             if mode_id == state.mode_id:
                 return cap_hz
@@ -397,6 +461,46 @@ class NvpModel(object):
         if cap_hz is None:
             raise NvpModelError('nvpmodel mode %d %s: its CPU cap is unknown' % (state.mode_id, state.name))
         return cap_hz
+
+    def current_frequency_hz(self):
+        # type: () -> float
+        """The measured CPU frequency [Hz] (scaling_cur_freq of the first active policy); the governor
+        moves it between the mode's floor and its cap. NvpModelError without a readable cpufreq tree."""
+        if self._cpufreq is None:
+            raise NvpModelError('nvpmodel: no cpufreq tree to measure the frequency in (cap: see cap_frequency_hz)')
+        try:
+            return self._cpufreq.current_frequency_hz()
+        except CpuFreqError as error:
+            raise NvpModelError('nvpmodel: cannot measure the frequency: %s' % error)
+
+    def status(self):
+        # type: () -> NvpModelStatus
+        """The current mode (nvpmodel -q), the CPUs online and the measured frequency, beside the cap."""
+        state = self.query()
+        online = None  # type: Optional[List[int]]
+        cur_hz = None  # type: Optional[float]
+        cap_hz = None  # type: Optional[float]
+        if self._cpufreq is not None:
+            try:
+                online = self._cpufreq.online_cpus()
+                cur_hz = self._cpufreq.current_frequency_hz()
+            except CpuFreqError as error:
+                LOG.warning('nvpmodel status: %s', error)
+        try:
+            cap_hz = self.cap_frequency_hz(state)
+        except NvpModelError:
+            pass
+        return NvpModelStatus(state.mode_id, state.name, online, cur_hz, cap_hz, self.modes.get(state.mode_id))
+
+    def uncapped_mode(self):
+        # type: () -> PowerMode
+        """The mode NvpModelCpuFreq enters: uncapped CPU (-1), the most cores online, no reboot needed
+        (MAXN on every Jetson conf seen); NvpModelError when the conf has none."""
+        candidates = [mode for mode in self.modes.values() if mode.cpu_max_freq_hz is not None and
+                      math.isinf(mode.cpu_max_freq_hz) and mode.mode_id not in self.reboot_modes]
+        if not candidates:
+            raise NvpModelError('%s: no mode with an uncapped CPU (MAXN) that needs no reboot' % self.conf_path)
+        return min(candidates, key=lambda mode: (-(mode.online_cores or 0), mode.mode_id))
 
     # ------------------------------------------------------------------ the command
     def _run(self, arguments):
@@ -467,3 +571,97 @@ class NvpModel(object):
         snapshot = snapshot if snapshot is not None else self._initial
         if snapshot is not None:
             self.set_mode(snapshot.mode_id)
+
+
+# ====================================================================== nvpmodel MAXN + cpufreq pinning
+class CombinedSnapshot(object):
+    """What NvpModelCpuFreq found: the nvpmodel mode and the cpufreq settings under it."""
+
+    __slots__ = ('mode', 'cpufreq')
+
+    def __init__(self, mode, cpufreq):
+        # type: (NvpModeState, CpuFreqSnapshot) -> None
+        self.mode = mode
+        self.cpufreq = cpufreq
+
+    def __eq__(self, other):
+        return isinstance(other, CombinedSnapshot) and (self.mode, self.cpufreq) == (other.mode, other.cpufreq)
+
+    def __ne__(self, other):
+        return not self == other
+
+    def __repr__(self):
+        return 'CombinedSnapshot(%r, %r)' % (self.mode, self.cpufreq)
+
+
+class NvpModelCpuFreq(object):
+    """nvpmodel enters MAXN (all cores, no cap) once; cpufreq pins every frequency after that.
+
+    The profile swept with cpufreq pinning (8 cores, fixed frequency) then holds. Same face as CpuFreq.
+    restore() puts back the cpufreq settings MAXN had before the first pin (every policy is online
+    then, also those offline at start), then the nvpmodel mode found first, which rewrites its own
+    limits and cores: the robot is left as found.
+    """
+
+    def __init__(self, nvpmodel, cpufreq):
+        # type: (NvpModel, CpuFreq) -> None
+        self.nvpmodel = nvpmodel
+        self.cpufreq = cpufreq
+        self.maxn = nvpmodel.uncapped_mode()
+        self._initial = None  # type: Optional[CombinedSnapshot]
+        self._under_maxn = None  # type: Optional[CpuFreqSnapshot]
+
+    def __repr__(self):
+        return 'NvpModelCpuFreq(mode %d %s, %r)' % (self.maxn.mode_id, self.maxn.name, self.cpufreq)
+
+    def _enter_maxn(self):
+        # type: () -> None
+        if self.nvpmodel.query().mode_id != self.maxn.mode_id:
+            self.nvpmodel.set_mode(self.maxn.mode_id)
+
+    def available_frequencies_hz(self):
+        # type: () -> List[float]
+        return self.cpufreq.available_frequencies_hz()
+
+    def snap(self, f_hz):
+        # type: (float) -> float
+        return self.cpufreq.snap(f_hz)
+
+    def set_frequency(self, f_hz):
+        # type: (float) -> float
+        if self._initial is None:
+            self._initial = self.snapshot()
+        self._enter_maxn()
+        try:
+            if self._under_maxn is None:
+                self._under_maxn = self.cpufreq.snapshot()
+            return self.cpufreq.set_frequency(f_hz)
+        except CpuFreqError as error:
+            raise NvpModelError('in mode %d %s: %s' % (self.maxn.mode_id, self.maxn.name, error))
+
+    def current_frequency_hz(self):
+        # type: () -> float
+        return self.cpufreq.current_frequency_hz()
+
+    def status(self):
+        # type: () -> NvpModelStatus
+        return self.nvpmodel.status()
+
+    def snapshot(self):
+        # type: () -> CombinedSnapshot
+        return CombinedSnapshot(self.nvpmodel.snapshot(), self.cpufreq.snapshot())
+
+    def restore(self, snapshot=None):
+        # type: (Optional[CombinedSnapshot]) -> None
+        snapshot = snapshot if snapshot is not None else self._initial
+        if snapshot is None:
+            return
+        first_error = None  # type: Optional[Exception]
+        try:
+            self.cpufreq.restore(self._under_maxn or snapshot.cpufreq)
+        except CpuFreqError as error:
+            first_error = NvpModelError('cpufreq restore: %s' % error)
+        self.nvpmodel.restore(snapshot.mode)
+        self._under_maxn = None
+        if first_error is not None:
+            raise first_error

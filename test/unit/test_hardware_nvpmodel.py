@@ -7,8 +7,9 @@ import time
 import pytest
 
 from pecc_ros1.testing import fake_sysfs as fs
-from pecc_ros1.hardware.nvpmodel import (NvpModel, NvpModelError, NvpModeState, load_nvpmodel_conf,
-                                         parse_nvpmodel_conf)
+from pecc_ros1.hardware.cpufreq import CpuFreq
+from pecc_ros1.hardware.nvpmodel import (NvpModel, NvpModelCpuFreq, NvpModelError, NvpModeState,
+                                         load_nvpmodel_conf, parse_nvpmodel_conf)
 
 
 @pytest.fixture
@@ -170,7 +171,8 @@ def test_set_frequency_switches_mode_and_restore_switches_back(rig):
     assert nvp.set_frequency(1.6e9) == 1728.0e6
     assert fs.fake_nvpmodel_mode(script) == 5
     assert fs.effective_frequency_hz(cpu_root) == 1728.0e6       # the fake applied the mode's cap
-    assert nvp.current_frequency_hz() == 1728.0e6
+    fs.sync_cur_freq(cpu_root)                                    # what the kernel does on its own
+    assert nvp.current_frequency_hz() == 1728.0e6 == nvp.cap_frequency_hz()
     assert nvp.set_frequency(1.0e9) == 1190.4e6
     nvp.restore()
     assert fs.fake_nvpmodel_mode(script) == 0
@@ -384,3 +386,75 @@ def test_one_cpu_line_with_max_freq_0_is_ignored_not_fatal(caplog):
     assert 'CPU_DENVER_1 MAX_FREQ 0 is not a CPU cap; line ignored' in caplog.text
     only_zero, _ = modes_by_id('< POWER_MODEL ID=0 NAME=A >\nCPU_DENVER_0 MAX_FREQ 0\n')
     assert only_zero[0].cpu_max_freq_hz is None
+
+
+# ---------------------------------------------------------------------- what a mode does
+def policy_file(cpu_root, policy, name):
+    with open(os.path.join(cpu_root, 'cpufreq', policy, name)) as handle:
+        return handle.read().strip()
+
+
+def test_status_reports_the_mode_the_cores_online_and_the_measured_frequency(rig):
+    cpu_root, conf, script = rig
+    nvp = NvpModel(conf, command=script, cpufreq_root=cpu_root)
+    nvp.set_frequency(1.6e9)                                      # -> MODE_30W_4CORE: 4 cores, 1.78 GHz cap
+    for policy in ('policy0', 'policy2'):                         # the governor runs below the cap
+        with open(os.path.join(cpu_root, 'cpufreq', policy, 'scaling_cur_freq'), 'w') as handle:
+            handle.write('1190400\n')
+    status = nvp.status()
+    assert (status.mode_id, status.name, status.online_cpus) == (5, 'MODE_30W_4CORE', [0, 1, 2, 3])
+    assert status.cur_freq_hz == 1190.4e6 and status.cap_hz == 1728.0e6
+    assert nvp.current_frequency_hz() == 1190.4e6                  # measured, not the cap
+    assert status.describe() == ('nvpmodel mode 5 MODE_30W_4CORE: 4 cores online (0,1,2,3), running 1.19 GHz '
+                                 '(scaling_cur_freq), cap 1.728 GHz')
+    assert status.as_dict()['cores_online'] == 4
+
+
+def test_the_modes_the_map_picks_change_the_cores_online(rig):
+    """On the AGX Xavier the derived map's caps come with 8, 6, 4, 2 and 8 cores: not one knob."""
+    cpu_root, conf, script = rig
+    nvp = NvpModel(conf, command=script, cpufreq_root=cpu_root)
+    cores = [nvp.modes[mode_id].online_cores for _, mode_id in nvp._choices]
+    assert cores == [8, 6, 4, 2, 8]
+    nvp.set_frequency(2.0e9)
+    assert nvp.status().online_cpus == [0, 1]
+
+
+def test_without_a_cpufreq_tree_the_frequency_is_not_made_up(rig):
+    _, conf, script = rig
+    nvp = NvpModel(conf, command=script, cpufreq_root=None, mode_for_f_hz={1.2e9: 2})
+    nvp.set_frequency(1.2e9)
+    status = nvp.status()
+    assert status.cur_freq_hz is None and status.online_cpus is None and status.cap_hz == 1.2e9
+    with pytest.raises(NvpModelError, match='no cpufreq tree to measure'):
+        nvp.current_frequency_hz()
+
+
+def test_combined_backend_enters_maxn_once_and_cpufreq_pins_every_policy(rig):
+    cpu_root, conf, script = rig
+    fs.set_fake_nvpmodel_behaviour(script, 'ok')
+    NvpModel(conf, command=script, cpufreq_root=cpu_root).set_mode(2)   # a stock robot: MODE_15W, 4 cores
+    nvp = NvpModel(conf, command=script, cpufreq_root=cpu_root)
+    combined = NvpModelCpuFreq(nvp, CpuFreq(cpu_root))
+    assert combined.maxn.name == 'MAXN'
+    assert combined.set_frequency(1.5e9) == 1497.6e6
+    assert fs.fake_nvpmodel_mode(script) == 0
+    assert nvp.status().online_cpus == list(range(8))
+    assert fs.effective_policy_frequencies_hz(cpu_root) == {
+        os.path.join(cpu_root, 'cpufreq', p): 1497.6e6 for p in ('policy0', 'policy2', 'policy4', 'policy6')}
+    calls = len(fs.fake_nvpmodel_calls(script))
+    assert combined.set_frequency(1.0e9) == 1036.8e6              # below MAXN's 1.2 GHz floor: widened
+    assert len([c for c in fs.fake_nvpmodel_calls(script)[calls:] if '-m' in c]) == 0
+    combined.restore()
+    assert fs.fake_nvpmodel_mode(script) == 2
+    assert [policy_file(cpu_root, p, 'scaling_governor') for p in ('policy0', 'policy4')] == ['schedutil'] * 2
+    assert policy_file(cpu_root, 'policy0', 'scaling_max_freq') == '1200000'
+
+
+def test_combined_backend_needs_an_uncapped_mode(tmp_path):
+    conf = str(tmp_path / 'nvpmodel.conf')
+    with open(conf, 'w') as handle:
+        handle.write('< POWER_MODEL ID=0 NAME=CAPPED >\nCPU_DENVER_0 MAX_FREQ 1200000\n')
+    cpu_root = fs.make_xavier_cpufreq_tree(str(tmp_path / 'sys'))
+    with pytest.raises(NvpModelError, match='no mode with an uncapped CPU'):
+        NvpModelCpuFreq(NvpModel(conf, command='true', cpufreq_root=cpu_root), CpuFreq(cpu_root))
