@@ -18,6 +18,7 @@ import collections
 import logging
 import os
 import sys
+import tempfile
 import time
 from typing import Callable, Dict, List, Optional, Sequence
 
@@ -162,26 +163,58 @@ def run_through_ros(args, spec, result, compare_function=None):
     return document
 
 
+def prepare_out_dir(out_dir):
+    # type: (str) -> str
+    """Create out_dir and check that a file can be written there, before the grid runs (it takes
+    minutes); what is wrong with it, or ''."""
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        return '%s: --out: exists and is not a directory' % out_dir
+    try:
+        if not os.path.isdir(out_dir):
+            os.makedirs(out_dir)
+        descriptor, probe = tempfile.mkstemp(prefix='.pecc_evaluate_probe_', dir=out_dir)
+        os.close(descriptor)
+        os.remove(probe)
+    except (IOError, OSError) as error:
+        return '%s: --out: cannot write the outputs there: %s' % (out_dir, error.strerror or error)
+    return ''
+
+
 def main(argv=None, backend=None, compare_function=None):
     # type: (Optional[Sequence[str]], Optional[object], Optional[Callable]) -> int
-    """compare_function: stands in for ros_eval.compare_through_ros (tests)."""
+    """compare_function: stands in for ros_eval.compare_through_ros (tests). Ctrl-C while the grid runs
+    stops the workers and writes the runs that finished, marked partial: exit 130."""
+    try:
+        return _main(argv, backend, compare_function)
+    except KeyboardInterrupt:
+        sys.stderr.write('\npecc_evaluate: interrupted\n')
+        return 130
+
+
+def _main(argv, backend, compare_function):
+    # type: (Optional[Sequence[str]], Optional[object], Optional[Callable]) -> int
     logging.basicConfig(level=logging.WARNING, format='%(levelname)s %(name)s: %(message)s')
     args, spec = parse(argv)
     try:
         profile = Profile.from_csv(args.profile)
     except ProfileError as error:
-        sys.stderr.write('pecc_evaluate: %s\n' % error)
+        sys.stderr.write('pecc_evaluate: error: %s\n' % error)
+        return 2
+    problem = prepare_out_dir(args.out)
+    if problem:
+        sys.stderr.write('pecc_evaluate: error: %s\n' % problem)
         return 2
     started = time.time()
     try:
         results = grid.run_worlds(spec, profile, _backends(args.world_list, backend), jobs=args.jobs,
                                   progress=not args.quiet, scheduler=args.scheduler)
     except ValueError as error:
-        sys.stderr.write('pecc_evaluate: %s\n' % error)
+        sys.stderr.write('pecc_evaluate: error: %s\n' % error)
         return 2
     result = next(iter(results.values()))
+    partial = any(getattr(world_result, 'partial', False) for world_result in results.values())
     through_ros = None
-    if args.through_ros:
+    if args.through_ros and not partial:
         through_ros = run_through_ros(args, spec, result, compare_function)
     paths = write_outputs(results, args.out, plots=not args.no_plots, through_ros=through_ros)
     sys.stdout.write('pecc_evaluate: %d runs in %.1f s (grid %.1f s) on %s; wrote %s\n' % (
@@ -192,10 +225,36 @@ def main(argv=None, backend=None, compare_function=None):
         if len(results) > 1:
             sys.stdout.write('  world %s\n' % name)
         for label, summary in world_result.summary.items():
-            sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.3f  (%d runs)\n' % (
-                label, summary['mean_rtt'], summary['mean_ebu'], 100 * summary['overrun_rate_feasible'],
-                summary['mean_time_ratio_oracle'], summary['runs']))
-    return _report_through_ros(through_ros)
+            sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.3f  (%d runs, '
+                             '%d failed)\n' % (
+                                 label, summary['mean_rtt'], summary['mean_ebu'],
+                                 100 * summary['overrun_rate_feasible'], summary['mean_time_ratio_oracle'],
+                                 summary['runs'], summary['runs'] - summary['succeeded']))
+    if partial:
+        sys.stderr.write('pecc_evaluate: interrupted: the runs that finished are in %s, marked partial\n' % args.out)
+        return 130
+    return max(report_failed_runs(results), _report_through_ros(through_ros))
+
+
+def report_failed_runs(results):
+    # type: (Dict[str, grid.GridResult]) -> int
+    """Say on stderr how many runs of each controller did not reach the goal (their RTT and EBU are in
+    the means); 1 when a controller failed every run (its figures mean nothing), else 0."""
+    code = 0
+    for name, result in results.items():
+        where = ' in world %s' % name if len(results) > 1 else ''
+        for label, summary in result.summary.items():
+            failed = summary['runs'] - summary['succeeded']
+            if failed == 0:
+                continue
+            sys.stderr.write('pecc_evaluate: %s%s: %d of %d runs did not reach the goal; its RTT and EBU '
+                             'include them\n' % (label, where, failed, summary['runs']))
+            if failed == summary['runs']:
+                code = 1
+    if code:
+        sys.stderr.write('pecc_evaluate: error: a controller reached the goal in no run (a profile in the wrong '
+                         'units, an unusable robot?): exit 1\n')
+    return code
 
 
 def _backends(world_list, backend=None):

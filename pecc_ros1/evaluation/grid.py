@@ -19,6 +19,7 @@ import logging
 import math
 import multiprocessing
 import os
+import signal
 import time
 from typing import Dict, List, Optional, Tuple
 
@@ -130,6 +131,7 @@ class GridResult(object):
         self.profile_source = profile_source
         self.world = world
         self.sim_overrides = dict(sim_overrides or {})
+        self.partial = False  # interrupted (Ctrl-C): rows holds only the runs that finished
 
     @property
     def wall_time_s(self):
@@ -180,6 +182,7 @@ class LocalExecutor(object):
         self.initializer = initializer
         self.context = tuple(context)
         self.pool = None
+        self.interrupted = False  # Ctrl-C stopped a map(): it returned what had finished
 
     def __enter__(self):
         if self.jobs > 1:
@@ -187,7 +190,7 @@ class LocalExecutor(object):
                 mp = multiprocessing.get_context('fork')
             except ValueError:  # no fork on this platform
                 mp = multiprocessing.get_context()
-            self.pool = mp.Pool(self.jobs, initializer=self.initializer, initargs=self.context)
+            self.pool = mp.Pool(self.jobs, initializer=_pool_worker_init, initargs=(self.initializer,) + self.context)
         else:
             self.initializer(*self.context)
         return self
@@ -209,13 +212,25 @@ class LocalExecutor(object):
         results = []
         chunk = max(1, min(8, len(units) // (4 * self.jobs) or 1))
         iterator = self.pool.imap(function, units, chunk) if self.pool is not None else map(function, units)
-        for result in iterator:
-            results.append(result)
-            if progress is not None:
-                progress.update(len(results))
+        try:
+            for result in iterator:
+                results.append(result)
+                if progress is not None:
+                    progress.update(len(results))
+        except KeyboardInterrupt:  # Ctrl-C: stop the workers, keep what finished (in unit order)
+            self.interrupted = True
+            if self.pool is not None:
+                self.pool.terminate()
         if progress is not None:
             progress.close()
         return results
+
+
+def _pool_worker_init(initializer, *context):
+    """A pool worker ignores SIGINT: Ctrl-C reaches the whole process group, and the parent stops the
+    pool itself (a worker's KeyboardInterrupt would print a traceback per worker and hang the pool)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    initializer(*context)
 
 
 def _progress(show, total, label):
@@ -270,14 +285,19 @@ def _run_worlds(spec, profile, backends, progress, executor):
 
     budgets = dict((world, _budgets(spec, world, ee_runs)) for world in backends)
     started = time.time()
-    units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
-             for world in backends for route in spec.routes for rd in spec.rd_des_m
-             for level in spec.budget_levels for seed in spec.seed_list
-             for mode in spec.modes_to_run if mode != 'ee']
-    results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
+    results = []  # type: List[Tuple[tuple, object]]
+    if not getattr(executor, 'interrupted', False):
+        units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
+                 for world in backends for route in spec.routes for rd in spec.rd_des_m
+                 for level in spec.budget_levels for seed in spec.seed_list
+                 for mode in spec.modes_to_run if mode != 'ee']
+        results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
     runs = dict(((w, route, rd, level, seed, mode), run) for (w, route, rd, level, _b, seed, mode), run in results)
     walls['controllers'] = time.time() - started
-    return _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls)
+    by_world = _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls)
+    for result in by_world.values():
+        result.partial = bool(getattr(executor, 'interrupted', False))
+    return by_world
 
 
 def _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls):
@@ -316,18 +336,23 @@ def _budgets(spec, world, ee_runs):
 
 def run_rows(spec, budgets, ee_runs, oracle_runs, runs):
     # type: (GridSpec, Dict, Dict, Dict, Dict) -> List[Dict]
-    """One row per (route, RD_des, budget, seed, controller), EE included, in grid order."""
+    """One row per (route, RD_des, budget, seed, controller), EE included, in grid order; a run that
+    did not finish (the grid was interrupted) has no row."""
     rows = []
     factors = dict(zip(spec.budget_levels, spec.budget_factors))
     for route in spec.routes:
         for rd in spec.rd_des_m:
             for level in spec.budget_levels:
-                budget_j = budgets[(route, rd, level)]
+                budget_j = budgets.get((route, rd, level))
                 for seed in spec.seed_list:
-                    ee = ee_runs[(route, rd, seed)]
+                    ee = ee_runs.get((route, rd, seed))
+                    if budget_j is None or ee is None:
+                        continue
                     best = oracle_choice(oracle_runs[(route, rd, seed)], budget_j)
                     for mode in spec.modes_to_run:
-                        run = ee if mode == 'ee' else runs[(route, rd, level, seed, mode)]
+                        run = ee if mode == 'ee' else runs.get((route, rd, level, seed, mode))
+                        if run is None:
+                            continue
                         rows.append(_row(spec.label(mode), mode, run, ee, best, level, factors[level], budget_j,
                                          len(oracle_runs[(route, rd, seed)])))
     return rows

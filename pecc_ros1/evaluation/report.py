@@ -62,6 +62,7 @@ def summary_document(result, through_ros=None):
                for (route, rd, level), budget in sorted(result.budgets_j.items())]
     return _json_ready(collections.OrderedDict([
         ('grid', result.spec.as_dict()),
+        ('partial', bool(getattr(result, 'partial', False))),
         ('profile', result.profile_source),
         ('wall_time_s', result.wall_time_s),
         ('phase_wall_s', result.phase_wall_s),
@@ -102,6 +103,15 @@ def _controller_labels(result):
     return list(result.summary.keys())
 
 
+def partial_markdown(result):
+    # type: (object) -> List[str]
+    """A warning when the grid was interrupted: the figures cover only the runs that finished."""
+    if not getattr(result, 'partial', False):
+        return []
+    return ['**Partial: the grid was interrupted (Ctrl-C); only the %d runs that finished are here, and the '
+            'budgets come from the EE runs that finished.**' % len(result.rows), '']
+
+
 def summary_markdown(result):
     # type: (object) -> List[str]
     lines = ['| controller | runs | succeeded | mean RTT | mean EBU | mean EBU (feasible) | '
@@ -112,6 +122,10 @@ def summary_markdown(result):
             label, s['runs'], s['succeeded'], _number(s['mean_rtt']), _number(s['mean_ebu']),
             _number(s['mean_ebu_feasible']), _number(100 * s['overrun_rate_feasible'], 1) + ' %',
             s['feasible_runs'], _number(s['mean_time_ratio_oracle'])))
+    failed = ['%s %d of %d' % (label, s['runs'] - s['succeeded'], s['runs'])
+              for label, s in result.summary.items() if s['succeeded'] < s['runs']]
+    if failed:
+        lines += ['', '**Runs that did not reach the goal: %s.** The means above include them.' % ', '.join(failed)]
     return lines
 
 
@@ -214,7 +228,7 @@ def write_report_md(result, path, plot_paths=(), through_ros=None, extra_section
              '(true energy of the simulated robot); overrun = EBU > %.2f; a budget is feasible on a seed when the '
              'hindsight oracle (fastest constant RD-feasible Pareto pair within budget on that seed) exists.'
              % metrics.OVERRUN_EBU, '',
-             '## Summary', ''] + summary_markdown(result) + [
+             '## Summary', ''] + partial_markdown(result) + summary_markdown(result) + [
              '', '## Targets', ''] + targets_markdown(result) + [
              '', '## Travel times (like the paper\'s Table I)', ''] + table_one_markdown(result) + [
              '', '## RTT and EBU per setup (like the paper\'s Fig. 3)', ''] + setups_markdown(result)
