@@ -9,6 +9,7 @@ Values are given in SI (Hz, W, V, A) and written in the kernel's units (kHz, mW,
 """
 import errno
 import glob
+import json
 import os
 import stat
 import sys
@@ -265,116 +266,15 @@ def write_xavier_nvpmodel_conf(path, default_mode=2):
     return path
 
 
-# The fake nvpmodel is its own small program (it does not import pecc_ros1), so it cannot share a bug
-# with the parser it is used to test. State lives next to it: <script>.mode, .behaviour, .log.
-_FAKE_NVPMODEL = r'''#!{python}
-"""Fake nvpmodel written by pecc_ros1.testing.fake_sysfs: supports -q, -m N (and -f CONF)."""
-import os, re, sys, time
-SCRIPT = os.path.abspath(__file__)
-CONF = {conf!r}
-CPU_ROOT = {cpu_root!r}
-
-def read(path, default=''):
-    try:
-        with open(path) as handle:
-            return handle.read().strip()
-    except IOError:
-        return default
-
-def write(path, value):
-    with open(path, 'w') as handle:
-        handle.write('%s\n' % value)
-
-def parse(conf):
-    params, modes, block, kind = {{}}, {{}}, None, None
-    for line in read(conf).splitlines():
-        line = line.strip()
-        header = re.match(r'<\s*(\w+)\s+(.*?)\s*>$', line)
-        if header:
-            attrs = dict(re.findall(r'(\w+)=(\S+)', header.group(2)))
-            kind = header.group(1)
-            if kind == 'PARAM':
-                block = params.setdefault(attrs['NAME'], {{}})
-            elif kind == 'POWER_MODEL':
-                block = modes.setdefault(int(attrs['ID']), {{'name': attrs['NAME'], 'lines': []}})
-            else:
-                block = None
-            continue
-        if not line or line.startswith('#') or block is None:
-            continue
-        words = line.split()
-        if kind == 'PARAM' and len(words) == 2:
-            block[words[0]] = words[1]
-        elif kind == 'POWER_MODEL' and len(words) == 3:
-            block['lines'].append(words)
-    return params, modes
-
-def fake_path(path):
-    prefix = '/sys/devices/system/cpu'
-    if CPU_ROOT and path.startswith(prefix):
-        return CPU_ROOT + path[len(prefix):]
-    return None
-
-def apply(params, mode):
-    online = set()
-    for param, arg, value in mode['lines']:
-        if param == 'CPU_ONLINE' and value == '1':
-            online.add(int(arg.replace('CORE_', '')))
-    for param, arg, value in mode['lines']:
-        path = fake_path(params.get(param, {{}}).get(arg, ''))
-        if path is None or not os.path.exists(path):
-            continue
-        if arg in ('MAX_FREQ', 'MIN_FREQ') and value == '-1':
-            value = read(os.path.join(os.path.dirname(path), 'cpuinfo_max_freq' if arg == 'MAX_FREQ'
-                                      else 'cpuinfo_min_freq'))
-        write(path, value)
-    if not CPU_ROOT:
-        return
-    for policy in os.listdir(os.path.join(CPU_ROOT, 'cpufreq')) if os.path.isdir(os.path.join(CPU_ROOT, 'cpufreq')) else []:
-        policy_dir = os.path.join(CPU_ROOT, 'cpufreq', policy)
-        related = [int(c) for c in read(os.path.join(policy_dir, 'related_cpus')).split()]
-        write(os.path.join(policy_dir, 'affected_cpus'), ' '.join(str(c) for c in related if c in online))
-
-def main(argv):
-    with open(SCRIPT + '.log', 'a') as log:
-        log.write(' '.join(argv) + '\n')
-    behaviour = read(SCRIPT + '.behaviour', 'ok')
-    if behaviour == 'hang':
-        time.sleep(60)
-    if behaviour == 'fail':
-        sys.stderr.write('nvpmodel: simulated failure\n')
-        return 1
-    conf = argv[argv.index('-f') + 1] if '-f' in argv else CONF
-    params, modes = parse(conf)
-    current = int(read(SCRIPT + '.mode', '0'))
-    if '-q' in argv:
-        if behaviour == 'garbage':
-            print('something unexpected')
-            return 0
-        print('NV Fan Mode:quiet')
-        print('NV Power Mode: %s' % modes[current]['name'])
-        print(current)
-        return 0
-    if '-m' in argv:
-        wanted = int(argv[argv.index('-m') + 1])
-        if behaviour == 'nvpm_error' or wanted not in modes:
-            print('NVPM ERROR: Invalid mode id %d' % wanted)
-            return 0   # the real tool may exit 0 after an NVPM ERROR
-        apply(params, modes[wanted])
-        write(SCRIPT + '.mode', wanted)
-        return 0
-    print('usage: nvpmodel [-q] [-m MODE] [-f CONF]')
-    return 1
-
-sys.exit(main(sys.argv[1:]))
-'''
-
+# The fake nvpmodel is a program of its own (fake_nvpmodel.py, importing nothing of pecc_ros1), so it
+# cannot share a bug with the parser it is used to test; make_fake_nvpmodel copies it into a bin directory.
+FAKE_NVPMODEL_PROGRAM = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'fake_nvpmodel.py')
 FAKE_NVPMODEL_BEHAVIOURS = ('ok', 'nvpm_error', 'fail', 'hang', 'garbage')
 
 
 def make_fake_nvpmodel(bin_dir, conf_path, cpu_root=None, initial_mode=0):
     # type: (str, str, Optional[str], int) -> str
-    """Write an executable fake ``nvpmodel`` into bin_dir; returns its path.
+    """Copy the fake ``nvpmodel`` (fake_nvpmodel.py) into bin_dir as an executable; returns its path.
 
     -q prints the mode like the real tool; -m N records N and, when cpu_root is given, applies the mode's
     CPU_ONLINE and CPU MIN/MAX_FREQ lines to that fake cpufreq tree (-1 -> cpuinfo bound). Its behaviour
@@ -383,10 +283,14 @@ def make_fake_nvpmodel(bin_dir, conf_path, cpu_root=None, initial_mode=0):
     if not os.path.isdir(bin_dir):
         os.makedirs(bin_dir)
     script = os.path.join(bin_dir, 'nvpmodel')
+    with open(FAKE_NVPMODEL_PROGRAM) as handle:
+        program = handle.read().split('\n', 1)[1]  # the body, under this interpreter's #! line
     with open(script, 'w') as handle:
-        handle.write(_FAKE_NVPMODEL.format(python=sys.executable, conf=os.path.abspath(conf_path),
-                                           cpu_root=os.path.abspath(cpu_root) if cpu_root else None))
+        handle.write('#!%s\n%s' % (sys.executable, program))
     os.chmod(script, os.stat(script).st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+    with open(script + '.json', 'w') as handle:
+        json.dump({'conf': os.path.abspath(conf_path), 'cpu_root': os.path.abspath(cpu_root) if cpu_root else None},
+                  handle)
     _write(script + '.mode', initial_mode)
     set_fake_nvpmodel_behaviour(script, 'ok')
     return script

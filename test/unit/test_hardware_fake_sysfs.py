@@ -1,9 +1,10 @@
 """The fake hardware itself: what its trees contain and what the simulator reads back from them."""
 import os
+import sys
 
 import pytest
 
-from pecc_ros1.testing import fake_sysfs as fs
+from pecc_ros1.testing import fake_nvpmodel, fake_sysfs as fs
 
 
 def read(path):
@@ -89,6 +90,18 @@ def test_fake_nvpmodel_applies_modes_to_the_cpufreq_tree(tmp_path, cpu_root):
     assert read(os.path.join(policy0, 'scaling_max_freq')) == '2265600'     # MAX_FREQ -1 = cpuinfo max
     assert read(os.path.join(cpu_root, 'cpufreq', 'policy6', 'affected_cpus')) == '6 7'
     assert fs.fake_nvpmodel_calls(script) == [['-m', '4'], ['-m', '0']]
+
+
+def test_fake_nvpmodel_is_the_program_file_under_this_interpreter(tmp_path):
+    conf = fs.write_xavier_nvpmodel_conf(str(tmp_path / 'nvpmodel.conf'))
+    script = fs.make_fake_nvpmodel(str(tmp_path / 'bin'), conf)
+    copied = open(script).read().split('\n', 1)
+    assert copied[0] == '#!' + sys.executable
+    assert copied[1] == open(fs.FAKE_NVPMODEL_PROGRAM).read().split('\n', 1)[1]
+    assert not [line for line in copied[1].splitlines() if line.startswith(('import', 'from')) and 'pecc_ros1' in line]
+    params, modes = fake_nvpmodel.parse(conf)   # importable too: nothing runs at import
+    assert sorted(modes) == list(range(7)) and modes[0]['name'] == 'MAXN'
+    assert params['CPU_DENVER_0']['MAX_FREQ'] == '/sys/devices/system/cpu/cpu0/cpufreq/scaling_max_freq'
 
 
 def test_fake_nvpmodel_rejects_unknown_behaviours(tmp_path):
