@@ -40,6 +40,8 @@ BASE_COLUMNS = COLUMNS_BEFORE_RAILS + COLUMNS_AFTER_RAILS
 MEASUREMENT_COLUMNS = ('duration_s', 'distance_m', 'energy_j', 'power_w', 'latency_mean_s', 'latency_p95_s',
                        'latency_max_s', 'avg_speed_mps', 'rd_m')
 _RAIL_COLUMN = re.compile(r'^power_([A-Za-z0-9_]+)_w$')
+# A run's row is ~300 bytes: 64 MiB is ~200 000 runs, twice the most a sweep plans (profiling.grid).
+MAX_SWEEP_LOG_BYTES = 64 * 1024 * 1024
 
 RunKey = Tuple[int, float, int]
 
@@ -160,13 +162,25 @@ def read_runs(path):
     return _read(path)[1]
 
 
+def check_log_path(path):
+    # type: (str) -> None
+    """SweepLogError unless path is absent or a regular file: a device (/dev/full, /dev/zero), a pipe or
+    a directory is no log to resume from or append to."""
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise SweepLogError('%s: not a regular file (a directory, a device or a pipe): a sweep log must be a file'
+                            % path)
+
+
 def _read(path):
     # type: (str) -> Tuple[Optional[List[str]], List[Dict[str, Any]], int]
+    check_log_path(path)
     try:
         with io.open(path, 'rb') as stream:
-            data = stream.read()
+            data = stream.read(MAX_SWEEP_LOG_BYTES + 1)
     except (IOError, OSError) as error:
         raise SweepLogError('%s: cannot read the sweep log: %s' % (path, error))
+    if len(data) > MAX_SWEEP_LOG_BYTES:
+        raise SweepLogError('%s: larger than %d bytes: not a sweep log' % (path, MAX_SWEEP_LOG_BYTES))
     try:
         text = data.decode('utf-8')
     except UnicodeDecodeError as error:
@@ -186,7 +200,10 @@ def _read(path):
     for number, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        cells = next(csv.reader([line]))
+        try:
+            cells = next(csv.reader([line]))
+        except csv.Error as error:  # a cell beyond csv's field limit; NUL bytes before Python 3.11
+            raise SweepLogError('%s: line %d: not a CSV row: %s' % (path, number, error))
         run = _parse_row(cells, header, path, number)
         key = run_key(run['f_hz'], run['s_max_mps'], run['run'])
         if key in seen:
@@ -199,7 +216,10 @@ def _read(path):
 
 def _parse_header(line, path):
     # type: (str, str) -> List[str]
-    header = [name.strip() for name in next(csv.reader([line]))]
+    try:
+        header = [name.strip() for name in next(csv.reader([line]))]
+    except csv.Error as error:
+        raise SweepLogError('%s: line 1: not a CSV header: %s' % (path, error))
     missing = [name for name in BASE_COLUMNS if name not in header]
     if missing:
         raise SweepLogError('%s: line 1: the header lacks the field(s) %s' % (path, ', '.join(missing)))
