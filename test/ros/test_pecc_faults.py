@@ -53,6 +53,15 @@ class TestStartup(unittest.TestCase):
         self.assertIn(path, output)
         self.assertIn('power_w', output)
 
+    def test_khz_profile(self):
+        # sysfs cpufreq speaks kHz: such a profile would pin every policy to ~1 MHz, so the node refuses it
+        path = os.path.join(self.tmp, 'khz_profile.csv')
+        with open(path, 'w') as stream:
+            stream.write('f_hz,s_max,power_w,rd_m\n1113600,0.5,12,0.2\n2265600,0.5,14,0.1\n')
+        output = self.refused(fx.node_params(self.tmp, profile=path))
+        self.assertIn('%s:2: f_hz: ' % path, output)
+        self.assertIn('it looks like kHz', output)
+
     def test_missing_profile_file(self):
         output = self.refused(fx.node_params(self.tmp, profile=os.path.join(self.tmp, 'nowhere.csv')))
         self.assertIn('nowhere.csv', output)
