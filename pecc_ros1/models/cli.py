@@ -20,6 +20,7 @@ import os
 import sys
 from typing import Any, Dict, List, Optional, Sequence
 
+from pecc_ros1.hardware import platform
 from pecc_ros1.models import table
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, resolve_model_class
 from pecc_ros1.profile import ProfileError
@@ -122,7 +123,8 @@ def run(args):
                'succeeded': len(succeeded), 'pairs_profiled': len({(r['f_hz'], r['s_max_mps']) for r in succeeded}),
                'profiled_f_hz': sorted({float(r['f_hz']) for r in succeeded}), 'date': reports['power_w']['date'],
                'model_specs': specs, 'out_dir': os.path.abspath(args.out_dir), 'profile': profile_path,
-               'pairs_in_table': len(f_hz_list) * len(s_list_mps), 'models': reports}
+               'pairs_in_table': len(f_hz_list) * len(s_list_mps), 'models': reports,
+               'platform': _swept_platform_line(args.runs)}
     with io.open(os.path.join(args.out_dir, table.REPORT_FILE), 'w', encoding='utf-8') as stream:
         stream.write(json.dumps(summary, indent=1, sort_keys=True) + u'\n')
     profile = table.profile_from_models(args.out_dir, f_hz_list, s_min_mps=args.s_min, s_max_mps=args.s_max,
@@ -192,6 +194,13 @@ def _make_directory(path):
             os.makedirs(path)
     except OSError as error:
         raise UsageError('--out-dir %s: cannot create it: %s' % (path, error))
+
+
+def _swept_platform_line(runs_path):
+    # type: (str) -> Optional[str]
+    """The power mode and cores the sweep ran in (profile_sweep's sidecar), as the profile's '#' line."""
+    state = platform.read_sidecar(platform.sidecar_path(runs_path))
+    return None if state is None else state.provenance_line()
 
 
 def _file_sha256(path):

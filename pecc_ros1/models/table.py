@@ -281,6 +281,8 @@ def provenance_lines(model_set, f_hz_list, s_list_mps, tool):
                     report['pairs_profiled'])]
     else:
         lines = ['models: %s (no %s: their training is not known)' % (directory, REPORT_FILE)]
+    if report is not None and report.get('platform'):
+        lines.append(str(report['platform']))   # 'platform: nvpmodel mode 0 MAXN; cpus online 0-7 of 8'
     lines.append('grid: %d frequencies %.0f..%.0f Hz x %d speeds %g..%g m/s'
                  % (len(f_hz_list), f_hz_list[0], f_hz_list[-1], len(s_list_mps), s_list_mps[0], s_list_mps[-1]))
     for target in sorted(model_set.models):

@@ -9,14 +9,15 @@ The grid: pecc_ros1.profiling.grid; the loop and the backend interface: pecc_ros
 """
 import argparse
 import logging
+import math
 import os
 import sys
 import time
 from typing import Any, Callable, List, Optional, Sequence, Tuple
 
+from pecc_ros1.hardware import platform
 from pecc_ros1.pair_grid import F_WINDOW_HZ
 from pecc_ros1.profile import Profile
-from pecc_ros1.progress import format_seconds
 from pecc_ros1.profiling.grid import (DEFAULT_RUNS, DEFAULT_S_MAX_LIST_MPS, ORDERS, check_against_available,
                                       frequencies_in_window, parse_frequencies, parse_speeds, sweep_plan)
 from pecc_ros1.profiling.sim_backend import DEFAULT_SIM_ROUTE, SimSweepBackend
@@ -87,6 +88,7 @@ def run_cli(args, backend, stream=None):
         log = SweepLog(args.out)
         if args.dry_run:
             return _dry_run(args, log, plan, f_hz_list, s_list, stream)
+        _record_platform(args, stream)
         stream.write('profile_sweep: %d frequencies (%.4g..%.4g GHz) x %d speed caps (%g..%g m/s) x %d runs '
                      '= %d runs -> %s\n' % (len(f_hz_list), f_hz_list[0] / 1e9, f_hz_list[-1] / 1e9, len(s_list),
                                             s_list[0], s_list[-1], args.runs, len(plan), args.out))
@@ -107,6 +109,25 @@ def run_cli(args, backend, stream=None):
     stream.write('profile_sweep: %d runs recorded now (%d failed), %d were already done, %s; log %s\n'
                  % (result.recorded, result.failed, result.already_done, format_seconds(result.elapsed_s), args.out))
     return 0
+
+
+def _record_platform(args, stream):
+    # type: (argparse.Namespace, Any) -> None
+    """On the robot (ros backend): record the power mode and the cores online beside the log (the
+    profile's provenance, compared by pecc_node at start); resuming a sweep started in another mode or
+    with other cores is refused, since its runs would mix them."""
+    if getattr(args, 'backend', 'sim') != 'ros':
+        return
+    now = platform.read_platform_state(args.cpufreq_root)
+    path = platform.sidecar_path(args.out)
+    before = platform.read_sidecar(path)
+    if before is not None and platform.compare(before, now):
+        raise SweepError('%s was started with %s; now: %s (put the robot back, or sweep into a new log)'
+                         % (args.out, before.provenance_line(), '; '.join(platform.compare(before, now))))
+    for warning in platform.stock_warnings(now):
+        stream.write('profile_sweep: warning: %s\n' % warning)
+    platform.write_sidecar(path, now)
+    stream.write('profile_sweep: %s (recorded in %s)\n' % (now.provenance_line(), path))
 
 
 def _dry_run(args, log, plan, f_hz_list, s_list, stream):
@@ -200,3 +221,16 @@ def make_reference_profile_main(argv=None):
                                                      format_seconds(done - swept), format_seconds(done - started),
                                                      work_dir))
     return 0
+
+
+def format_seconds(value):
+    # type: (float) -> str
+    """'?' for an unknown time, '42s' under two minutes, '12m05s' under two hours, else '3h07m'."""
+    if not math.isfinite(value):
+        return '?'
+    seconds = int(round(max(value, 0.0)))
+    if seconds < 120:
+        return '%ds' % seconds
+    if seconds < 7200:
+        return '%dm%02ds' % (seconds // 60, seconds % 60)
+    return '%dh%02dm' % (seconds // 3600, (seconds % 3600) // 60)
