@@ -165,7 +165,7 @@ class MlpModel(PairModel):
                 document = json.load(stream)
         except (IOError, OSError) as error:
             raise ModelError('%s: cannot read the model: %s' % (path, error))
-        except ValueError as error:
+        except (ValueError, RecursionError) as error:  # RecursionError: nested deeper than json can parse
             raise ModelError('%s: not valid JSON: %s' % (path, error))
         return cls.from_json_dict(document, source=path)
 

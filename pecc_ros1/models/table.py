@@ -122,7 +122,7 @@ def read_training_report(path):
             document = json.load(stream)
     except (IOError, OSError) as error:
         raise ModelError('%s: cannot read it: %s' % (path, error))
-    except ValueError as error:
+    except (ValueError, RecursionError) as error:  # RecursionError: nested deeper than json can parse
         raise ModelError('%s: not valid JSON: %s' % (path, error))
     if not isinstance(document, dict):
         raise ModelError('%s: expected a JSON object' % path)
