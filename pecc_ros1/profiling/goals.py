@@ -2,14 +2,16 @@
 
 The ros backend (pecc_ros1.ros.tools.sweep_backend) drives them; this module only parses and checks them.
 """
-import io
 import math
 import os
 from typing import Any, List, Optional
 
 import yaml
 
+from pecc_ros1.profile import read_text
 from pecc_ros1.profiling.sweep import SweepError
+
+MAX_ROUTE_FILE_BYTES = 1024 * 1024  # a route of 10 000 goals is ~400 kB
 
 
 class Pose2D(object):
@@ -59,16 +61,16 @@ def load_route_goals(path):
 
     SweepError names the file and the field on bad input.
     """
+    text = read_text(path, MAX_ROUTE_FILE_BYTES, 'route file', SweepError)
     try:
-        with io.open(path, encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
-    except (IOError, OSError) as error:
-        raise SweepError('%s: cannot read the route file: %s' % (path, error))
+        data = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        raise SweepError('%s: not valid YAML: %s' % (path, error))
+        raise SweepError('%s: not valid YAML: %s' % (yaml_error_where(path, error), yaml_error_text(error)))
+    except RecursionError:
+        raise SweepError('%s: not valid YAML: nested too deep' % path)
     if not isinstance(data, dict):
         raise SweepError('%s: expected a mapping with goals (and name, frame_id, start)' % path)
-    unknown = sorted(set(data) - {'name', 'frame_id', 'start', 'goals'})
+    unknown = sorted(set(data) - {'name', 'frame_id', 'start', 'goals'}, key=str)
     if unknown:
         raise SweepError('%s: unknown field(s) %s' % (path, ', '.join(str(k) for k in unknown)))
     goals = data.get('goals')
@@ -85,7 +87,7 @@ def _pose(value, where):
     # type: (Any, str) -> Pose2D
     if not isinstance(value, dict) or 'x' not in value or 'y' not in value:
         raise SweepError('%s: expected {x: .., y: .., yaw: ..} [m, m, rad], got %r' % (where, value))
-    unknown = sorted(set(value) - {'x', 'y', 'yaw'})
+    unknown = sorted(set(value) - {'x', 'y', 'yaw'}, key=str)
     if unknown:
         raise SweepError('%s: unknown field(s) %s (a pose has x, y, yaw)' % (where, ', '.join(str(k) for k in unknown)))
     numbers = []
@@ -95,3 +97,18 @@ def _pose(value, where):
             raise SweepError('%s: %s must be a finite number, got %r' % (where, key, number))
         numbers.append(float(number))
     return Pose2D(*numbers)
+
+
+def yaml_error_where(path, error):
+    # type: (str, yaml.YAMLError) -> str
+    """path:LINE of a YAML error that has a position, else path."""
+    mark = getattr(error, 'problem_mark', None) or getattr(error, 'context_mark', None)
+    return '%s:%d' % (path, mark.line + 1) if mark is not None else path
+
+
+def yaml_error_text(error):
+    # type: (yaml.YAMLError) -> str
+    """A YAML error in one line, without the file excerpt PyYAML adds on the lines after."""
+    parts = [getattr(error, name, None) for name in ('context', 'problem')]
+    text = ' '.join(str(part) for part in parts if part) or str(error)
+    return ' '.join(text.split())
