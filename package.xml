@@ -46,6 +46,8 @@
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-numpy</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-yaml</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-matplotlib</exec_depend>
+  <!-- progress bars of profile_sweep, train_models and pecc_evaluate (the node shows none) -->
+  <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-tqdm</exec_depend>
   <!-- INA260 over I2C; rosdep resolves python3-smbus2 to nothing on focal, the pip key works on both. -->
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-smbus2-pip</exec_depend>
   <!-- Not declared, because rosdep has no key for them: PuLP (only for the reference MILP solver,

@@ -20,6 +20,7 @@ import math
 import multiprocessing
 import os
 import signal
+import sys
 import time
 from typing import Dict, List, Optional, Tuple
 
@@ -234,10 +235,26 @@ def _pool_worker_init(initializer, *context):
 
 
 def _progress(show, total, label):
-    if not show:
-        return None
-    from pecc_ros1.progress import ProgressBar
-    return ProgressBar(total, label)
+    return _ProgressBar(total, label) if show else None
+
+
+class _ProgressBar(object):
+    """tqdm on stderr for an executor's map(), which reports how many units are done (tqdm counts steps);
+    it redraws at most every 0.1 s on a terminal, every 30 s into a log file."""
+
+    def __init__(self, total, label):
+        # type: (int, str) -> None
+        from tqdm import tqdm  # only when a bar is shown: worker processes never need it
+        interactive = bool(getattr(sys.stderr, 'isatty', lambda: False)())
+        self.bar = tqdm(total=total, desc=label, unit='run', mininterval=0.1 if interactive else 30.0)
+
+    def update(self, done):
+        # type: (int) -> None
+        self.bar.update(done - self.bar.n)
+
+    def close(self):
+        # type: () -> None
+        self.bar.close()
 
 
 def make_executor(context, jobs=None, scheduler=None):

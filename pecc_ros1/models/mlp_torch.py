@@ -5,18 +5,21 @@ Imported only by MlpModel.fit, so nothing on the robot's runtime path imports to
 It knows nothing of MlpModel: inputs and outputs arrive standardised, layers leave as (weight, bias)
 arrays, so mlp.py and this module do not import each other.
 """
+import sys
 from typing import Any, List, Sequence, Tuple
 
 import numpy as np
 import torch
-
-from pecc_ros1.progress import ProgressBar
+from tqdm import tqdm
 
 # Cosine decay to this fraction of lr: large steps early, fine convergence at the end.
 FINAL_LR_FRACTION = 0.01
 # One thread: these matrices are tiny, and two threads spin-waiting on a shared 2-core machine made a
 # 1.5 s fit take 28 s when another process was busy (measured); one thread is as fast when idle.
 TRAINING_THREADS = 1
+# The progress bar (stderr) redraws at most this often on a terminal; into a log file far less often.
+BAR_INTERVAL_S = 0.1
+BAR_INTERVAL_NOT_A_TTY_S = 30.0
 
 Layer = Tuple[np.ndarray, np.ndarray]
 
@@ -43,19 +46,20 @@ def _train_network(inputs, outputs, hidden, activation, epochs, lr, seed, progre
     y = torch.from_numpy(outputs)
     optimiser = torch.optim.Adam(network.parameters(), lr=lr)
     schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimiser, T_max=int(epochs), eta_min=lr * FINAL_LR_FRACTION)
-    bar = ProgressBar(int(epochs), label) if progress else None
+    interactive = bool(getattr(sys.stderr, 'isatty', lambda: False)())
+    bar = tqdm(total=int(epochs), desc=label, unit='epoch', disable=not progress,
+               mininterval=BAR_INTERVAL_S if interactive else BAR_INTERVAL_NOT_A_TTY_S)
     loss_value = float('nan')
-    for epoch in range(int(epochs)):
+    for _ in range(int(epochs)):
         optimiser.zero_grad()
         loss = torch.nn.functional.mse_loss(network(x).squeeze(1), y)
         loss.backward()
         optimiser.step()
         schedule.step()
         loss_value = float(loss.item())
-        if bar is not None:
-            bar.update(epoch + 1, 'loss %.2e' % loss_value)
-    if bar is not None:
-        bar.close()
+        bar.set_postfix_str('loss %.2e' % loss_value, refresh=False)
+        bar.update(1)
+    bar.close()
     return network, loss_value
 
 

@@ -9,6 +9,7 @@ The grid: pecc_ros1.profiling.grid; the loop and the backend interface: pecc_ros
 """
 import argparse
 import logging
+import math
 import os
 import sys
 import time
@@ -17,7 +18,6 @@ from typing import Any, Callable, List, Optional, Sequence, Tuple
 from pecc_ros1.hardware import platform
 from pecc_ros1.pair_grid import F_WINDOW_HZ
 from pecc_ros1.profile import Profile
-from pecc_ros1.progress import format_seconds
 from pecc_ros1.profiling.grid import (DEFAULT_RUNS, DEFAULT_S_MAX_LIST_MPS, ORDERS, check_against_available,
                                       frequencies_in_window, parse_frequencies, parse_speeds, sweep_plan)
 from pecc_ros1.profiling.sim_backend import DEFAULT_SIM_ROUTE, SimSweepBackend
@@ -221,3 +221,16 @@ def make_reference_profile_main(argv=None):
                                                      format_seconds(done - swept), format_seconds(done - started),
                                                      work_dir))
     return 0
+
+
+def format_seconds(value):
+    # type: (float) -> str
+    """'?' for an unknown time, '42s' under two minutes, '12m05s' under two hours, else '3h07m'."""
+    if not math.isfinite(value):
+        return '?'
+    seconds = int(round(max(value, 0.0)))
+    if seconds < 120:
+        return '%ds' % seconds
+    if seconds < 7200:
+        return '%dm%02ds' % (seconds // 60, seconds % 60)
+    return '%dh%02dm' % (seconds // 3600, (seconds % 3600) // 60)

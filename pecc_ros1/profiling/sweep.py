@@ -18,13 +18,18 @@ a crash (or Ctrl-C) loses at most the run in progress; re-run the same command t
 the driving order: pecc_ros1.profiling.grid; the command line: pecc_ros1.profiling.cli.
 """
 import logging
+import sys
 import time
 from typing import Any, Callable, Dict, Optional, Sequence, Tuple
 
-from pecc_ros1.progress import ProgressBar
+from tqdm import tqdm
+
 from pecc_ros1.sweep_log import SweepLog, rail_column, run_key
 
 LOGGER = logging.getLogger(__name__)
+# The progress bar redraws at most this often on a terminal; into a log file (not a tty) far less often.
+BAR_INTERVAL_S = 0.1
+BAR_INTERVAL_NOT_A_TTY_S = 30.0
 
 SweepPoint = Tuple[float, float, int]  # (f_hz, s_max_mps, run index)
 
@@ -74,7 +79,8 @@ def check_log_matches(log, route_name, rail_names):
 def run_sweep(backend, log, plan, route_name=None, progress=True, stream=None, clock=None):
     # type: (Any, SweepLog, Sequence[SweepPoint], Optional[str], bool, Any, Optional[Callable[[], float]]) -> SweepResult
     """Drive every point of plan not yet in log, appending one row per run. Backend errors propagate
-    (after the finished runs are safely in the log); so does KeyboardInterrupt."""
+    (after the finished runs are safely in the log); so does KeyboardInterrupt. The progress bar (tqdm, on
+    stream, default stderr) starts at the runs already done, so its rate and ETA are this session's."""
     clock = clock or time.monotonic
     route_name = route_name or getattr(backend, 'route_name', None) or ''
     rail_names = backend.rail_names() if hasattr(backend, 'rail_names') else None
@@ -84,11 +90,13 @@ def run_sweep(backend, log, plan, route_name=None, progress=True, stream=None, c
     result = SweepResult(len(plan), len(plan) - len(todo))
     if result.already_done:
         LOGGER.info('%s: %d of %d runs already recorded, %d to go', log.path, result.already_done, len(plan), len(todo))
-    bar = ProgressBar(len(plan), 'sweep', stream=stream, initial=result.already_done,
-                      steps=min(len(plan), 100), clock=clock) if progress else None
+    stream = sys.stderr if stream is None else stream
+    interactive = bool(getattr(stream, 'isatty', lambda: False)())
+    bar = tqdm(total=len(plan), initial=result.already_done, desc='sweep', unit='run', file=stream,
+               disable=not progress,
+               mininterval=BAR_INTERVAL_S if interactive else BAR_INTERVAL_NOT_A_TTY_S,
+               postfix='resuming' if result.already_done else None)
     started = clock()
-    if bar is not None:
-        bar.update(result.already_done, 'resuming' if result.already_done else '')
     try:
         for f_hz, s_max_mps, run in todo:
             record = _complete_record(backend.run_pair(f_hz, s_max_mps, run), f_hz, s_max_mps, run, route_name)
@@ -98,12 +106,11 @@ def run_sweep(backend, log, plan, route_name=None, progress=True, stream=None, c
                 result.failed += 1
                 LOGGER.warning('run f=%.4g GHz s_max=%.2f m/s #%d did not reach its goal (recorded as failed)',
                                f_hz / 1e9, s_max_mps, run)
-            if bar is not None:
-                bar.update(result.already_done + result.recorded, _note(record))
+            bar.set_postfix_str(_note(record), refresh=False)
+            bar.update(1)
     finally:
         result.elapsed_s = clock() - started
-        if bar is not None:
-            bar.close()
+        bar.close()
     return result
 
 

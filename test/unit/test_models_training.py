@@ -1,5 +1,4 @@
 """Training (torch, Adam + MSE) and the lookup table built from the models."""
-import io
 
 import numpy as np
 import pytest
@@ -10,7 +9,6 @@ from pecc_ros1.models.mlp import MlpModel
 from pecc_ros1.models.training import (lookup_table, pair_means, plot_model, split_pairs, train_mlp,
                                        training_samples)
 from pecc_ros1.profile import Profile
-from pecc_ros1.progress import ProgressBar
 
 pytest.importorskip('torch')
 
@@ -137,22 +135,10 @@ def test_lookup_table_refuses_swapped_or_broken_models():
         lookup_table(Constant('power_w', float('nan')), Constant('rd_m', 1.0), [1e9], [0.4])
 
 
-def test_progress_bar_reports_percent_and_eta():
-    stream = io.StringIO()
-    bar = ProgressBar(8, 'rd_m', stream=stream)
-    for done in range(1, 9):
-        bar.update(done, 'loss 1e-3')
-    bar.close()
-    lines = stream.getvalue().splitlines()
-    assert lines[-1].startswith('rd_m [##############################] 100% 8/8 ETA 0s')
-    assert len(lines) == 5  # not a tty: a line at the start and at each quarter, not one per epoch
-    assert all('ETA' in line for line in lines)
-
-
 def test_training_prints_a_progress_bar_to_stderr(runs, capsys):
     train_mlp(runs, 'power_w', hidden=(4,), epochs=20, progress=True, val_fraction=0.0)
     err = capsys.readouterr().err
-    assert 'power_w (all pairs)' in err and '100% 20/20' in err
+    assert 'power_w (all pairs): 100%' in err and ' 20/20 ' in err and 'loss ' in err
 
 
 def test_plot_writes_a_png(trained, runs, tmp_path):

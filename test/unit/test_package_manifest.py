@@ -15,7 +15,8 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 # Python module -> rosdep key, where the two names differ.
 ROSDEP_KEY = {'numpy': 'python3-numpy', 'yaml': 'python3-yaml', 'matplotlib': 'python3-matplotlib',
-              'smbus2': 'python3-smbus2-pip', 'rospkg': 'python3-rospkg', 'psutil': 'python3-psutil'}
+              'smbus2': 'python3-smbus2-pip', 'rospkg': 'python3-rospkg', 'psutil': 'python3-psutil',
+              'tqdm': 'python3-tqdm'}
 # Deliberately undeclared, each for a reason package.xml states (no rosdep key; never needed by the node).
 UNDECLARED = {'pulp', 'torch', 'distributed'}
 SOURCE_DIRS = ('pecc_ros1', 'nodes', 'scripts')

@@ -201,34 +201,6 @@ def test_a_backend_record_that_breaks_the_log_stops_the_sweep(tmp_path):
                         progress=False)
 
 
-class FakeClock(object):
-    def __init__(self):
-        self.now_s = 0.0
-
-    def __call__(self):
-        return self.now_s
-
-
-def test_progress_bar_shows_eta_from_this_sessions_runs(tmp_path):
-    path = str(tmp_path / 'sweep.csv')
-    plan = grid.sweep_plan([1113600000.0, 1190400000.0], [0.4, 0.8], 2)  # 8 runs
-    sweep.run_sweep(FakeBackend(), SweepLog(path), plan[:4], progress=False)
-    clock = FakeClock()
-
-    class Slow(FakeBackend):
-        def run_pair(self, f_hz, s_max_mps, run_index):
-            clock.now_s += 60.0  # a minute per run
-            return FakeBackend.run_pair(self, f_hz, s_max_mps, run_index)
-
-    stream = io.StringIO()
-    sweep.run_sweep(Slow(), SweepLog(path), plan, stream=stream, clock=clock)
-    lines = stream.getvalue().splitlines()
-    assert lines[0].startswith('sweep [') and '50% 4/8 ETA ? resuming' in lines[0]
-    assert '62% 5/8 ETA 3m00s' in lines[1]  # one run took 60 s in this session, three left
-    assert 'f 1.114 GHz s_max 0.40 run 1: ok' in lines[1]
-    assert '100% 8/8 ETA 0s' in lines[-1]
-
-
 # ---------------------------------------------------------------------- command line
 def parse(argv):
     return cli.build_parser(cli.add_sim_arguments).parse_args(argv)
@@ -427,6 +399,7 @@ def test_run_recorder_without_data_gives_nan_not_a_crash():
 
 # ---------------------------------------------------------------------- the reference profile pipeline
 def test_make_reference_profile_sweeps_the_paper_grid_trains_and_writes_16_by_51(tmp_path, capsys):
+    pytest.importorskip('torch', reason='torch trains the models: a development-machine package')
     from pecc_ros1.profile import Profile
     out = str(tmp_path / 'profiles' / 'reference.csv')
     work = str(tmp_path / 'work')
