@@ -65,9 +65,12 @@ def parse_rails(value, param='~rails'):
         where = '%s[%d]' % (param, index)
         if not isinstance(entry, MappingType):
             raise ConfigError('%s: expected a mapping {name, topic, type}, got %r' % (where, entry))
-        unknown = sorted(set(entry) - {'name', 'topic', 'type'})
+        unknown = sorted(str(key) for key in set(entry) - {'name', 'topic', 'type'})  # YAML keys may be numbers
         if unknown:
             raise ConfigError('%s: unknown key(s) %s (allowed: name, topic, type)' % (where, ', '.join(unknown)))
+        texts = [key for key in ('name', 'topic', 'type') if isinstance(entry.get(key), (list, tuple, MappingType))]
+        if texts:
+            raise ConfigError('%s: %s must be text, got %r' % (where, texts[0], entry[texts[0]]))
         name = str(entry.get('name', '')).strip()
         if not name:
             raise ConfigError('%s: a rail needs a non-empty name' % where)
