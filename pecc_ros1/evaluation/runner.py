@@ -17,7 +17,7 @@ metered energy is recorded next to it.
 import collections
 import logging
 import math
-from typing import Dict, List, Optional
+from typing import Dict, Optional
 
 from pecc_ros1.controller import TaskController
 from pecc_ros1.policy import Settings
