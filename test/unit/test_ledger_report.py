@@ -2,6 +2,7 @@
 import csv
 import json
 
+import pytest
 from hypothesis import given
 
 from fuzz_mutations import FUZZ_SETTINGS, files_for
@@ -61,6 +62,7 @@ def test_bad_lines_are_reported_by_number_and_skipped(tmp_path, capsys):
 
 
 def test_the_plots_are_written_as_png(tmp_path):
+    pytest.importorskip('matplotlib')
     path = write(tmp_path, [record('a', 1000.0, 900.0), record('b', 500.0, 600.0)])
     assert main([path, '--out', str(tmp_path / 'out')]) == 0
     for name in PLOT_FILES:
@@ -108,6 +110,7 @@ def test_any_ledger_gives_a_report(tmp_path_factory, data):
 
 
 def test_plots_that_matplotlib_cannot_draw_are_reported_not_raised(tmp_path, capsys):
+    pytest.importorskip('matplotlib')
     path = write(tmp_path, [dict(record('a', 1e-300, 1e308), distance_m=1e308)])
     assert main([path, '--out', str(tmp_path / 'out')]) == 0
     assert 'plots not written: matplotlib: ' in capsys.readouterr().out
@@ -115,6 +118,7 @@ def test_plots_that_matplotlib_cannot_draw_are_reported_not_raised(tmp_path, cap
 
 
 def test_the_plots_of_an_empty_ledger_are_written(tmp_path):
+    pytest.importorskip('matplotlib')
     path = write(tmp_path, [''])
     assert main([path, '--out', str(tmp_path / 'out')]) == 0
     assert all((tmp_path / 'out' / name).is_file() for name in PLOT_FILES)
