@@ -122,6 +122,61 @@ def check_non_negative(value, param):
     return number
 
 
+def check_int(value, param, minimum=None):
+    # type: (object, str, Optional[int]) -> int
+    """An integer (an int, an integral float or a string of one), at least minimum when given."""
+    if isinstance(value, bool):
+        raise ConfigError('%s: expected an integer, got %r' % (param, value))
+    try:
+        number = int(value) if not isinstance(value, float) else None
+    except (TypeError, ValueError):
+        raise ConfigError('%s: expected an integer, got %r' % (param, value))
+    if number is None:
+        if not (math.isfinite(value) and float(value).is_integer()):
+            raise ConfigError('%s: expected an integer, got %r' % (param, value))
+        number = int(value)
+    if minimum is not None and number < minimum:
+        raise ConfigError('%s: must be at least %d, got %r' % (param, minimum, value))
+    return number
+
+
+def check_in_range(value, param, low, high, low_open=False, high_open=False, meaning=''):
+    # type: (object, str, float, float, bool, bool, str) -> float
+    """A finite number in [low, high] ((low, ...] with low_open, [..., high) with high_open); meaning,
+    when given, says in the refusal what the number is."""
+    if isinstance(value, bool):
+        raise ConfigError('%s: expected a number, got %r' % (param, value))
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError('%s: expected a number, got %r' % (param, value))
+    above_low = number > low if low_open else number >= low
+    below_high = number < high if high_open else number <= high
+    if not (math.isfinite(number) and above_low and below_high):
+        interval = '%s%g, %g%s' % ('(' if low_open else '[', low, high, ')' if high_open else ']')
+        raise ConfigError('%s: %s in %s, got %r' % (param, meaning or 'must be a number', interval, value))
+    return number
+
+
+def check_bool(value, param):
+    # type: (object, str) -> bool
+    """A boolean: true/false (YAML's, or the strings 'true'/'false' a command line gives), or 0/1."""
+    if isinstance(value, bool):
+        return value
+    if isinstance(value, int) and value in (0, 1):
+        return bool(value)
+    text = str(value).strip().lower()
+    if text in ('true', 'false'):
+        return text == 'true'
+    raise ConfigError('%s: expected true or false, got %r' % (param, value))
+
+
+def check_text(value, param):
+    # type: (object, str) -> str
+    """Any value, as a string (a path, a topic, a frame)."""
+    return str(value)
+
+
 def parse_nvpmodel_modes(value, param='~nvpmodel_modes'):
     # type: (object, str) -> Optional[Dict[float, int]]
     """~nvpmodel_modes: {f_hz: mode id} (a mapping, or a list of [f_hz, mode id]); empty -> derive from the conf."""

@@ -22,8 +22,8 @@ blocks. The worker
   server holds min(target cap, limit), or, with no cap of its own in force, min(the cap found at start,
   limit); when the limit goes, the target alone again.
 
-The server link is injectable (client_factory), so the logic is unit-tested without ROS; the default
-factory, DynamicReconfigureSpeedClient, imports dynamic_reconfigure and rospy when it is built.
+ROS-free: the server link is given (client_factory), so the logic is unit-tested without ROS; pecc_node
+gives it pecc_ros1.ros.robot.dwa_client.DynamicReconfigureSpeedClient.
 """
 import logging
 import math
@@ -64,63 +64,14 @@ def cap_values(cap_mps, originals):
     return wanted
 
 
-class DynamicReconfigureSpeedClient(object):
-    """dynamic_reconfigure.client.Client with every wait bounded; raises SpeedServerUnavailable."""
-
-    def __init__(self, server_name, timeout_s, config_callback):
-        # type: (str, float, Callable[[Dict], None]) -> None
-        import rospy
-        from dynamic_reconfigure.client import Client
-        self._rospy = rospy
-        self.server_name = server_name
-        try:
-            self._client = Client(server_name, timeout=timeout_s, config_callback=config_callback)
-        except rospy.ROSException as error:
-            raise SpeedServerUnavailable('%s/set_parameters: %s' % (server_name, error))
-        # update_configuration() would wait for the descriptions without a timeout: wait here, bounded.
-        descriptions = self._client.get_parameter_descriptions(timeout=timeout_s)
-        config = self._client.get_configuration(timeout=timeout_s)
-        if descriptions is None or config is None:
-            self.close()
-            raise SpeedServerUnavailable('%s: no parameter_descriptions / parameter_updates within %.1f s'
-                                         % (server_name, timeout_s))
-
-    def configuration(self):
-        # type: () -> Optional[Dict]
-        return self._client.config
-
-    def update(self, changes):
-        # type: (Dict[str, float]) -> Dict
-        from dynamic_reconfigure import DynamicReconfigureCallbackException, DynamicReconfigureParameterException
-        try:
-            return self._client.update_configuration(dict(changes))
-        except (DynamicReconfigureCallbackException, DynamicReconfigureParameterException,
-                self._rospy.ServiceException, self._rospy.ROSException) as error:
-            raise SpeedServerUnavailable('%s/set_parameters %s: %s' % (self.server_name, changes, error))
-
-    def alive(self, timeout_s):
-        # type: (float) -> bool
-        """The set_parameters service is registered and answers a connection probe."""
-        try:
-            self._rospy.wait_for_service(self.server_name + '/set_parameters', timeout_s)
-        except Exception:  # ROSException (timeout) or ROSInterruptException (shutting down)
-            return False
-        return True
-
-    def close(self):
-        # type: () -> None
-        try:
-            self._client.close()
-        except Exception as error:  # unregistering from a dying master must not stop a reconnection
-            LOG.debug('closing the client of %s: %s', self.server_name, error)
-
-
 class SpeedActuator(object):
-    def __init__(self, server_name, client_factory=None, connect_timeout_s=2.0, retry_min_s=0.5,
+    def __init__(self, server_name, client_factory, connect_timeout_s=2.0, retry_min_s=0.5,
                  retry_max_s=10.0, health_period_s=2.0):
-        # type: (str, Optional[Callable], float, float, float, float) -> None
+        # type: (str, Callable, float, float, float, float) -> None
+        """client_factory(server_name, timeout_s, config_callback) -> a link with configuration(),
+        update(changes), alive(timeout_s) and close(); it raises SpeedServerUnavailable."""
         self.server_name = server_name
-        self._factory = client_factory or DynamicReconfigureSpeedClient
+        self._factory = client_factory
         self.connect_timeout_s = float(connect_timeout_s)
         self.retry_min_s = float(retry_min_s)
         self.retry_max_s = float(retry_max_s)
@@ -400,7 +351,8 @@ class SpeedActuator(object):
             LOG.warning('DWA speed cap %.3f m/s is above the %.3f m/s DWA was configured with: the profile '
                         'allows it; check that the robot is safe at that speed, or set pecc_node\'s '
                         '~s_max_ceiling_mps to its safe top speed', cap_mps, min(found))
-        clamped = {key: result[key] for key in changes if key in result and abs(result[key] - changes[key]) > TOLERANCE_MPS}
+        clamped = {key: result[key] for key in changes
+                   if key in result and abs(result[key] - changes[key]) > TOLERANCE_MPS}
         if kind == _RESTORE:
             LOG.info('DWA server %s: values found at start restored: %s', self.server_name, self._format(changes))
         else:

@@ -62,7 +62,12 @@ def profile():
 
 # ---------------------------------------------------------------------- processes
 def _script(name):
-    return os.path.join(PACKAGE_DIR, 'scripts', name)
+    """A node's executable (nodes/) or an offline tool (scripts/)."""
+    for folder in ('nodes', 'scripts'):
+        path = os.path.join(PACKAGE_DIR, folder, name)
+        if os.path.exists(path):
+            return path
+    raise AssertionError('no %s in %s/nodes or %s/scripts' % (name, PACKAGE_DIR, PACKAGE_DIR))
 
 
 LOG_DIR = os.path.join(rospkg.get_log_dir(), 'pecc_rostest')  # cleaned by `rosclean purge`

@@ -1,8 +1,9 @@
-"""pecc_node's parameter validation (ROS-free)."""
+"""The parameter checks every node uses (ROS-free)."""
 import pytest
 
-from pecc_ros1.param_checks import (ConfigError, check_choice, check_non_negative, check_positive,
-                                  parse_nvpmodel_modes, parse_rails, settings_from_config)
+from pecc_ros1.param_checks import (ConfigError, check_bool, check_choice, check_in_range, check_int,
+                                    check_non_negative, check_positive, parse_nvpmodel_modes, parse_rails,
+                                    settings_from_config)
 
 CONFIG = {'mode': 'pecc_delta', 'rd_des': 0.7, 'omega': 2.0, 'delta': 5.0, 'budget': 100.0, 'fixed_f_hz': 1.5e9,
           'fixed_s_max_mps': 0.8, 'stale_after_s': 1.0, 'cal_hysteresis': 0.05, 'restore_at_task_end': False}
@@ -67,3 +68,42 @@ def test_settings_from_the_reconfigure_config():
     assert (settings.solver, settings.cal_margin) == ('milp', 0.1)
     with pytest.raises(ValueError, match="'fastest'"):
         settings_from_config(dict(CONFIG, mode='fastest'))
+
+
+@pytest.mark.parametrize('value, expected', [(3, 3), ('4', 4), (5.0, 5), (-1, -1)])
+def test_integers(value, expected):
+    assert check_int(value, '~seed') == expected
+
+
+@pytest.mark.parametrize('value', [3.7, 'three', True, None, float('nan'), float('inf')])
+def test_not_integers(value):
+    with pytest.raises(ConfigError, match='~seed: expected an integer'):
+        check_int(value, '~seed')
+
+
+def test_an_integer_below_its_minimum():
+    assert check_int(1, '~window', minimum=1) == 1
+    with pytest.raises(ConfigError, match='~window: must be at least 1, got 0'):
+        check_int(0, '~window', minimum=1)
+
+
+def test_a_range_open_or_closed_at_each_end():
+    assert check_in_range(0.0, '~cal_margin', 0.0, 1.0, high_open=True) == 0.0
+    with pytest.raises(ConfigError, match=r'~cal_margin: a fraction of the budget in \[0, 1\), got 1'):
+        check_in_range(1, '~cal_margin', 0.0, 1.0, high_open=True, meaning='a fraction of the budget')
+    assert check_in_range(1.0, '~guard_min_fraction', 0.0, 1.0, low_open=True) == 1.0
+    for bad in (0.0, float('nan'), True, 'half'):
+        with pytest.raises(ConfigError, match='~guard_min_fraction'):
+            check_in_range(bad, '~guard_min_fraction', 0.0, 1.0, low_open=True)
+
+
+@pytest.mark.parametrize('value, expected', [(True, True), (False, False), (1, True), (0, False),
+                                             ('false', False), ('True', True)])
+def test_booleans(value, expected):
+    assert check_bool(value, '~guard_enabled') is expected
+
+
+@pytest.mark.parametrize('value', ['yes', 2, None, 0.5])
+def test_not_booleans(value):
+    with pytest.raises(ConfigError, match='~guard_enabled: expected true or false'):
+        check_bool(value, '~guard_enabled')

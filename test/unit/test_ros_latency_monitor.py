@@ -4,7 +4,8 @@ The rostest (test/ros/test_latency_monitor.py) runs the whole node on sim time.
 """
 import pytest
 
-from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency
+pytest.importorskip('rospy')
+from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency  # noqa: E402
 
 
 def test_zero_times_are_unset_not_stamps():

@@ -33,7 +33,9 @@ import rospy
 from std_msgs.msg import Float64
 
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, InaError, open_rail_reader
+from pecc_ros1.param_checks import ConfigError, check_int, check_non_negative, check_positive, check_text
 from pecc_ros1.param_checks import parse_rails as parse_rail_specs
+from pecc_ros1.ros import params
 from pecc_ros1.ros.rosconsole import route_core_logging
 
 NODE_NAME = 'ina_publisher'
@@ -48,24 +50,24 @@ def topic_name_for(rail_name):
     return name if re.match(r'^[a-z]', name) else 'rail_' + name
 
 
-def parse_address(value):
-    # type: (object) -> Optional[int]
+def parse_address(value, param='~ina260_address'):
+    # type: (object, str) -> Optional[int]
     """~ina260_address: an int, '0x40'/'64', or none/''/-1 for no user-space INA260."""
     if value is None or (isinstance(value, str) and value.strip().lower() in ('', 'none', 'null', 'false')):
         return None
     try:
         address = value if isinstance(value, int) else int(str(value).strip(), 0)
     except ValueError:
-        raise ValueError('~ina260_address %r: expected a 7-bit I2C address such as 0x40' % (value,))
+        raise ConfigError('%s %r: expected a 7-bit I2C address such as 0x40' % (param, value))
     if address == -1:
         return None
     if not 0x03 <= address <= 0x77:
-        raise ValueError('~ina260_address 0x%x: outside the 7-bit I2C range 0x03-0x77' % address)
+        raise ConfigError('%s 0x%x: outside the 7-bit I2C range 0x03-0x77' % (param, address))
     return address
 
 
-def parse_rails(value):
-    # type: (object) -> List[str]
+def parse_rails(value, param='~rails'):
+    # type: (object, str) -> List[str]
     """~rails: a list of names, a comma/space separated string, or pecc_node's {name, topic, type} list;
     empty = all. The topics of such a list are checked by check_rail_topics()."""
     if value is None:
@@ -76,9 +78,9 @@ def parse_rails(value):
         if value and all(isinstance(entry, dict) for entry in value):
             return [spec.name for spec in parse_rail_specs(value)]
         if any(isinstance(entry, dict) for entry in value):
-            raise ValueError('~rails %r: either rail names or {name, topic, type} entries, not both' % (value,))
+            raise ConfigError('%s %r: either rail names or {name, topic, type} entries, not both' % (param, value))
         return [str(name) for name in value]
-    raise ValueError('~rails %r: expected a list of rail names' % (value,))
+    raise ConfigError('%s %r: expected a list of rail names' % (param, value))
 
 
 def check_rail_topics(value, resolve):
@@ -92,18 +94,18 @@ def check_rail_topics(value, resolve):
         published = resolve('~' + topic_name_for(spec.name))
         expected = resolve(spec.topic)
         if expected != published:
-            raise ValueError('~rails: rail %s is expected on %s, but this node publishes it on %s (the rails '
-                             'YAML and this node\'s name disagree)' % (spec.name, expected, published))
+            raise ConfigError('~rails: rail %s is expected on %s, but this node publishes it on %s (the rails '
+                              'YAML and this node\'s name disagree)' % (spec.name, expected, published))
         if spec.msg_type != 'Float64':
-            raise ValueError('~rails: rail %s has type %s; this node publishes std_msgs/Float64'
-                             % (spec.name, spec.msg_type))
+            raise ConfigError('~rails: rail %s has type %s; this node publishes std_msgs/Float64'
+                              % (spec.name, spec.msg_type))
 
 
 def parse_rail_name(value, param):
     # type: (object, str) -> str
     name = str(value if value is not None else '').strip()
     if not name:
-        raise ValueError('%s %r: a rail needs a non-empty name' % (param, value))
+        raise ConfigError('%s %r: a rail needs a non-empty name' % (param, value))
     return name
 
 
@@ -114,7 +116,7 @@ def rail_topics(rail_names):
     for rail in rail_names:
         topic = topic_name_for(rail)
         if topic == TOTAL_TOPIC or topic in topics.values():
-            raise ValueError('rail %s would publish on ~%s, which is already taken' % (rail, topic))
+            raise ConfigError('rail %s would publish on ~%s, which is already taken' % (rail, topic))
         topics[rail] = topic
     return topics
 
@@ -170,21 +172,18 @@ def _has_rail(rail_names, rail):
 
 def _read_settings():
     # type: () -> Dict[str, object]
-    """The private parameters, checked; ValueError naming the parameter otherwise."""
-    rails_param = rospy.get_param('~rails', [])
+    """The private parameters, checked; ConfigError naming the parameter otherwise."""
+    rails_param = params.get('rails', [])
     check_rail_topics(rails_param, rospy.resolve_name)
-    settings = {
-        'sysfs_root': str(rospy.get_param('~sysfs_root', '/sys')),
-        'i2c_bus': int(rospy.get_param('~i2c_bus', 1)),
-        'ina260_address': parse_address(rospy.get_param('~ina260_address', None)),
-        'ina260_rail': parse_rail_name(rospy.get_param('~ina260_rail', INA260_RAIL_NAME), '~ina260_rail'),
-        'rate_hz': float(rospy.get_param('~rate_hz', 50.0)),
+    return {
+        'sysfs_root': params.get('sysfs_root', '/sys', check_text),
+        'i2c_bus': params.get('i2c_bus', 1, check_int, minimum=0),
+        'ina260_address': params.get('ina260_address', None, parse_address),
+        'ina260_rail': params.get('ina260_rail', INA260_RAIL_NAME, parse_rail_name),
+        'rate_hz': params.get('rate_hz', 50.0, check_positive),
         'rails': parse_rails(rails_param),
-        'discovery_timeout_s': float(rospy.get_param('~discovery_timeout_s', 0.0)),
+        'discovery_timeout_s': params.get('discovery_timeout_s', 0.0, check_non_negative),
     }
-    if not settings['rate_hz'] > 0:
-        raise ValueError('~rate_hz %r: must be positive' % settings['rate_hz'])
-    return settings
 
 
 def main(argv=None):
@@ -197,7 +196,7 @@ def main(argv=None):
         reader = _open_reader(settings['sysfs_root'], rails, settings['i2c_bus'], settings['ina260_address'],
                               ina260_rail, settings['discovery_timeout_s'])
         node = InaPublisher(reader)
-    except (ValueError, InaError) as error:
+    except (ValueError, InaError) as error:  # ConfigError among them
         rospy.logfatal('%s: %s' % (rospy.get_name(), error))
         return 1
     if not rails and not _has_rail(reader.rail_names(), ina260_rail):

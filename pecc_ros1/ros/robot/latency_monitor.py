@@ -60,6 +60,8 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from pecc_ros1.latency import LatencyTracker, RdGuard
+from pecc_ros1.param_checks import check_bool, check_in_range, check_int, check_non_negative, check_positive, check_text
+from pecc_ros1.ros import params
 from pecc_ros1.ros.rosconsole import route_core_logging
 
 NODE_NAME = 'latency_monitor'
@@ -269,30 +271,16 @@ class LatencyMonitor(object):
         return DiagnosticStatus.OK, 'e2e latency mean %.3f s, p95 %.3f s' % (stats[0], stats[1])
 
 
-def _param(name, default, kind, check=None, meaning=''):
-    value = rospy.get_param('~' + name, default)
-    try:
-        value = kind(value)
-    except (TypeError, ValueError):
-        raise ValueError('~%s %r: expected %s' % (name, value, kind.__name__))
-    if check is not None and not check(value):
-        raise ValueError('~%s %r: must be %s' % (name, value, meaning))
-    return value
-
-
-def _positive(value):
-    return math.isfinite(value) and value > 0
-
-
 def make_guard():
     # type: () -> Optional[RdGuard]
-    if not bool(rospy.get_param('~guard_enabled', False)):
+    if not params.get('guard_enabled', False, check_bool):
         return None
-    return RdGuard(rd_des_m=_param('rd_des', 0.5, float, _positive, 'a positive distance [m]'),
-                   window=_param('guard_window', 10, int, lambda v: v >= 1, 'at least 1'),
-                   min_fraction=_param('guard_min_fraction', 0.5, float, lambda v: 0 < v <= 1, 'in (0, 1]'),
-                   min_cap_mps=_param('guard_min_cap_mps', 0.1, float, _positive, 'a positive speed [m/s]'),
-                   relax_fraction=_param('guard_relax_fraction', 0.1, float, lambda v: v >= 0, '>= 0'))
+    return RdGuard(rd_des_m=params.get('rd_des', 0.5, check_positive),
+                   window=params.get('guard_window', 10, check_int, minimum=1),
+                   min_fraction=params.get('guard_min_fraction', 0.5, check_in_range, low=0.0, high=1.0,
+                                           low_open=True),
+                   min_cap_mps=params.get('guard_min_cap_mps', 0.1, check_positive),
+                   relax_fraction=params.get('guard_relax_fraction', 0.1, check_non_negative))
 
 
 def main(argv=None):
@@ -301,16 +289,16 @@ def main(argv=None):
     route_core_logging()
     try:
         guard = make_guard()
-        ceiling_mps = _param('guard_ceiling_mps', 0.0, float, lambda v: v >= 0, '>= 0 (0: none)')
-        monitor = LatencyMonitor(window=_param('window', 50, int, lambda v: v >= 1, 'at least 1'),
-                                 max_latency_s=_param('max_latency_s', 5.0, float, _positive, 'positive [s]'),
-                                 odom_timeout_s=_param('odom_timeout_s', 1.0, float, _positive, 'positive [s]'),
+        ceiling_mps = params.get('guard_ceiling_mps', 0.0, check_non_negative)
+        monitor = LatencyMonitor(window=params.get('window', 50, check_int, minimum=1),
+                                 max_latency_s=params.get('max_latency_s', 5.0, check_positive),
+                                 odom_timeout_s=params.get('odom_timeout_s', 1.0, check_positive),
                                  guard=guard, guard_ceiling_mps=ceiling_mps or None)
-        period_s = _param('stats_period_s', 1.0, float, _positive, 'positive [s]')
-        topics = [str(rospy.get_param('~' + name, default)) for name, default in (
+        period_s = params.get('stats_period_s', 1.0, check_positive)
+        topics = [params.get(name, default, check_text) for name, default in (
             ('scan_topic', '/scan'), ('cmd_vel_topic', '/cmd_vel'), ('odom_topic', '/odom'))]
-        ceiling_topic = str(rospy.get_param('~guard_ceiling_topic', ''))
-    except ValueError as error:
+        ceiling_topic = params.get('guard_ceiling_topic', '', check_text)
+    except ValueError as error:  # ConfigError, or a value RdGuard / LatencyMonitor refuse
         rospy.logfatal('%s: %s' % (rospy.get_name(), error))
         return 1
     scan_topic, cmd_topic, odom_topic = topics

@@ -15,6 +15,8 @@ import rospy
 from dynamic_reconfigure.server import Server
 
 from pecc_ros1.cfg import DWAPlannerConfig
+from pecc_ros1.param_checks import check_text
+from pecc_ros1.ros import params
 
 DEFAULT_NAMESPACE = '/move_base/DWAPlannerROS'
 
@@ -53,7 +55,7 @@ class DwaStandin(object):
 
 def main():
     rospy.init_node('dwa_standin')
-    namespace = rospy.get_param('~namespace', DEFAULT_NAMESPACE)
+    namespace = params.get('namespace', DEFAULT_NAMESPACE, check_text)
     standin = DwaStandin(namespace)
     rospy.loginfo('DWA stand-in serving %s (cap %.3f m/s)', namespace, standin.cap_mps)
     rospy.spin()

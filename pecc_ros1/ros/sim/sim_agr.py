@@ -47,6 +47,9 @@ from std_msgs.msg import Float64, String
 from tf2_msgs.msg import TFMessage
 
 from pecc_ros1.testing import fake_sysfs
+from pecc_ros1.param_checks import (ConfigError, check_choice, check_int, check_non_negative, check_positive,
+                                    check_text)
+from pecc_ros1.ros import params
 from pecc_ros1.ros.sim.dwa_standin import DwaStandin
 from pecc_ros1.ros.robot.ina_publisher import topic_name_for
 from pecc_ros1.ros.rosconsole import route_core_logging
@@ -67,7 +70,7 @@ SCAN_RANGE_MAX_M = 25.0             # RPLidar S1 (40 m white, ~10-25 m typical)
 _EPS_S = 1e-9
 
 
-class ParameterError(ValueError):
+class ParameterError(ConfigError):
     """A private parameter sim_agr cannot use; the message names it."""
 
 
@@ -200,26 +203,16 @@ class SimAgrNode(object):
     # ------------------------------------------------------------------ set-up
     def _read_parameters(self):
         def positive(name, default):
-            value = rospy.get_param('~' + name, default)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise ParameterError('~%s: expected a number, got %r' % (name, value))
-            if not (math.isfinite(value) and value > 0.0):
-                raise ParameterError('~%s: must be a finite number > 0, got %r' % (name, value))
-            return value
+            return params.get(name, default, check_positive)
 
-        self.route = str(rospy.get_param('~route', 'PT'))
+        self.route = params.get('route', 'PT', check_text)
         try:
             get_route(self.route)
         except UnknownRouteError as error:
             raise ParameterError('~route: %s' % error)
-        try:
-            self.seed = int(rospy.get_param('~seed', 0))
-            self.seed_increment = int(rospy.get_param('~seed_increment', 0))
-            obstacle_count = int(rospy.get_param('~obstacle_count', -1))
-        except (TypeError, ValueError) as error:
-            raise ParameterError('~seed, ~seed_increment, ~obstacle_count: integers (%s)' % error)
+        self.seed = params.get('seed', 0, check_int)
+        self.seed_increment = params.get('seed_increment', 0, check_int)
+        obstacle_count = params.get('obstacle_count', -1, check_int)
         self.obstacle_count = None if obstacle_count < 0 else obstacle_count
         self.speedup = positive('speedup', 4.0)
         self.rail_rate_hz = positive('rail_rate_hz', 50.0)
@@ -231,26 +224,21 @@ class SimAgrNode(object):
         # A lidar driver stamps a scan at the start of its rotation and publishes it at the end (RPLidar S1:
         # 10 Hz). Publishing it this late also keeps it well clear of the previous cycle's /cmd_vel, so a
         # busy subscriber cannot take the two in the wrong order.
-        self.scan_delay_s = float(rospy.get_param('~scan_delay_s', 0.1))
-        if not (math.isfinite(self.scan_delay_s) and self.scan_delay_s >= 0.0):
-            raise ParameterError('~scan_delay_s: a finite number >= 0, got %r' % self.scan_delay_s)
+        self.scan_delay_s = params.get('scan_delay_s', 0.1, check_non_negative)
         self.goal_tolerance_m = positive('goal_tolerance_m', 0.5)
         self.plan_resolution_m = positive('plan_resolution_m', 0.05)
-        self.unmatched_goal = str(rospy.get_param('~unmatched_goal', 'straight'))
-        if self.unmatched_goal not in UNMATCHED_GOAL_POLICIES:
-            raise ParameterError('~unmatched_goal: %r is not one of %s'
-                                 % (self.unmatched_goal, ', '.join(UNMATCHED_GOAL_POLICIES)))
-        self.sysfs_root = str(rospy.get_param('~sysfs_root', ''))
-        self.global_frame = rospy.get_param('~global_frame', 'map')
-        self.odom_frame = rospy.get_param('~odom_frame', 'odom')
-        self.base_frame = rospy.get_param('~base_frame', 'base_link')
-        self.action_name = rospy.get_param('~action_name', 'move_base')
-        self.dwa_namespace = rospy.get_param('~dwa_namespace', '/move_base/DWAPlannerROS')
-        self.plan_topic = rospy.get_param('~plan_topic', '/move_base/NavfnROS/plan')
-        self.simple_goal_topic = rospy.get_param('~simple_goal_topic', '/move_base_simple/goal')
-        self.rail_namespace = rospy.get_param('~rail_namespace', '/ina_publisher').rstrip('/')
-        self.task_log = str(rospy.get_param('~task_log', ''))
-        self.shutdown_linger_s = float(rospy.get_param('~shutdown_linger_s', 1.5))
+        self.unmatched_goal = params.get('unmatched_goal', 'straight', check_choice, choices=UNMATCHED_GOAL_POLICIES)
+        self.sysfs_root = params.get('sysfs_root', '', check_text)
+        self.global_frame = params.get('global_frame', 'map')
+        self.odom_frame = params.get('odom_frame', 'odom')
+        self.base_frame = params.get('base_frame', 'base_link')
+        self.action_name = params.get('action_name', 'move_base')
+        self.dwa_namespace = params.get('dwa_namespace', '/move_base/DWAPlannerROS')
+        self.plan_topic = params.get('plan_topic', '/move_base/NavfnROS/plan')
+        self.simple_goal_topic = params.get('simple_goal_topic', '/move_base_simple/goal')
+        self.rail_namespace = params.get('rail_namespace', '/ina_publisher').rstrip('/')
+        self.task_log = params.get('task_log', '', check_text)
+        self.shutdown_linger_s = params.get('shutdown_linger_s', 1.5, check_non_negative)
 
     def _prepare_cpufreq_tree(self):
         if not self.sysfs_root:
@@ -407,8 +395,8 @@ class SimAgrNode(object):
     def _reread_seed(self):
         """~seed is read again at each goal, so a driver (ros_eval) can change it between tasks."""
         try:
-            seed = int(rospy.get_param('~seed', self.session.seed))
-        except (TypeError, ValueError):
+            seed = params.get('seed', self.session.seed, check_int)
+        except ConfigError:
             rospy.logwarn_throttle(LOG_THROTTLE_S, 'sim_agr: ~seed is not an integer: keeping %d' % self.session.seed)
             return
         if seed != self.session.seed:

@@ -47,6 +47,7 @@ from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendErr
 from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency, speed_of
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.actuators.speed import SpeedActuator
+from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 
 NODE_NAME = 'profile_sweep'
 STATE_NAMES = dict((getattr(GoalStatus, name), name) for name in (
@@ -386,7 +387,8 @@ def backend_from_args(args):
                                                    nvpmodel_conf=args.nvpmodel_conf)
     except FrequencyBackendError as error:
         raise BackendError(str(error))
-    speed = SpeedActuator(args.dwa_server, connect_timeout_s=min(args.connect_timeout_s, 5.0))
+    speed = SpeedActuator(args.dwa_server, DynamicReconfigureSpeedClient,
+                          connect_timeout_s=min(args.connect_timeout_s, 5.0))
     return RosSweepBackend(route, rails, speed, FrequencyActuator(frequency_backend, args.frequency_backend),
                            move_base_ns=args.move_base, scan_topic=args.scan_topic, cmd_vel_topic=args.cmd_vel_topic,
                            odom_topic=args.odom_topic, goal_timeout_s=args.goal_timeout_s, settle_s=args.settle_s,
