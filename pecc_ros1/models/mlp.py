@@ -110,9 +110,9 @@ class MlpModel(PairModel):
         inputs = np.stack([np.asarray(f_hz, float), np.asarray(s_max_mps, float)], axis=1)
         values = np.asarray(values, dtype=float)
         if inputs.shape[0] != values.size or values.size == 0:
-            raise ModelError('fit_mlp(%s): %d inputs for %d values' % (target, inputs.shape[0], values.size))
+            raise ModelError('MlpModel.fit(%s): %d inputs for %d values' % (target, inputs.shape[0], values.size))
         if int(epochs) < 1:
-            raise ModelError('fit_mlp(%s): epochs must be at least 1, got %r' % (target, epochs))
+            raise ModelError('MlpModel.fit(%s): epochs must be at least 1, got %r' % (target, epochs))
         transform = _choose_transform(output_transform, values, target)
         outputs = np.log(values) if transform == 'log' else values
         input_offset, input_scale = _standardisation(inputs)
@@ -124,7 +124,7 @@ class MlpModel(PairModel):
             model.normalise_inputs(inputs), (outputs - model.output_offset) / model.output_scale, hidden, activation,
             epochs, lr, seed, progress, progress_label or target)
         if not math.isfinite(loss_value):
-            raise ModelError('fit_mlp(%s): training diverged (loss %r); try a lower lr' % (target, loss_value))
+            raise ModelError('MlpModel.fit(%s): training diverged (loss %r); try a lower lr' % (target, loss_value))
         model.layers = layers
         model.training = {'hidden': list(hidden), 'epochs': int(epochs), 'lr': float(lr), 'activation': activation,
                           'optimiser': 'Adam', 'loss': 'mse', 'final_loss_normalised': loss_value,
@@ -153,7 +153,8 @@ class MlpModel(PairModel):
         # type: (str) -> None
         # One top-level field per line: the metadata stays readable, the weights stay compact.
         document = self.to_json_dict()
-        fields = [u'%s: %s' % (json.dumps(name), json.dumps(document[name], sort_keys=True)) for name in sorted(document)]
+        fields = [u'%s: %s' % (json.dumps(name), json.dumps(document[name], sort_keys=True))
+                  for name in sorted(document)]
         with io.open(path, 'w', encoding='utf-8') as stream:
             stream.write(u'{\n ' + u',\n '.join(fields) + u'\n}\n')
 
@@ -180,7 +181,8 @@ class MlpModel(PairModel):
             raise ModelError('%s: field format_version: this code reads version %d, got %r'
                              % (source, FORMAT_VERSION, document.get('format_version')))
         if document.get('inputs') != list(INPUT_NAMES):
-            raise ModelError('%s: field inputs: expected %s, got %r' % (source, list(INPUT_NAMES), document.get('inputs')))
+            raise ModelError('%s: field inputs: expected %s, got %r'
+                             % (source, list(INPUT_NAMES), document.get('inputs')))
         layers_field = _field(document, 'layers', list, source)
         layers = []
         for index, layer in enumerate(layers_field):
@@ -226,9 +228,9 @@ def _choose_transform(requested, values, target):
     if requested == 'auto':
         return 'log' if np.all(values > 0) else 'identity'
     if requested == 'log' and np.any(values <= 0):
-        raise ModelError('fit_mlp(%s): output_transform log needs positive values' % target)
+        raise ModelError('MlpModel.fit(%s): output_transform log needs positive values' % target)
     if requested not in ('log', 'identity'):
-        raise ModelError("fit_mlp(%s): output_transform must be 'auto', 'log' or 'identity', got %r"
+        raise ModelError("MlpModel.fit(%s): output_transform must be 'auto', 'log' or 'identity', got %r"
                          % (target, requested))
     return requested
 
