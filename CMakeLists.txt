@@ -12,7 +12,7 @@ find_package(catkin REQUIRED COMPONENTS
 catkin_python_setup()
 
 add_message_files(FILES PeccStatus.msg)
-add_service_files(FILES SetBudget.srv)
+add_service_files(FILES SetBudget.srv EstimateTask.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 generate_dynamic_reconfigure_options(cfg/PECC.cfg cfg/DWAPlanner.cfg)

@@ -58,6 +58,10 @@ class PeccConfig(object):
         self.s_max_ceiling_mps = 0.0
         self.speed_limit_topic = '/latency_monitor/speed_cap_mps'
         self.cal_margin = 0.0
+        # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
+        self.make_plan_service = '/move_base/make_plan'
+        self.make_plan_timeout_s = 2.0
+        self.estimate_goal_tolerance_m = 0.5
 
 
 def read_config():
@@ -68,6 +72,7 @@ def read_config():
     _read_topics_and_frames(config)
     _read_actuator_parameters(config)
     _read_loop_parameters(config)
+    _read_fleet_parameters(config)
     return config
 
 
@@ -124,6 +129,14 @@ def _read_loop_parameters(config):
     config.solver = params.get('solver', 'exact', check_choice, choices=SOLVERS)
     config.cal_margin = params.get('cal_margin', 0.0, check_in_range, low=0.0, high=1.0, high_open=True,
                                    meaning='a fraction of the budget')
+
+
+def _read_fleet_parameters(config):
+    # type: (PeccConfig) -> None
+    """~estimate's parameters (docs/fleet.md)."""
+    config.make_plan_service = params.get('make_plan_service', config.move_base_ns + '/make_plan', check_text)
+    config.make_plan_timeout_s = params.get('make_plan_timeout_s', 2.0, check_positive)
+    config.estimate_goal_tolerance_m = params.get('estimate_goal_tolerance_m', 0.5, check_positive)
 
 
 def load_profile(config):

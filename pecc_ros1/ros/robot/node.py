@@ -45,6 +45,7 @@ from pecc_ros1.profile import ProfileError
 from pecc_ros1.ros.robot.config import load_profile, read_config
 from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
+from pecc_ros1.ros.robot.estimate_service import EstimateService
 from pecc_ros1.ros.robot.pose_source import PoseSource
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.srv import SetBudget, SetBudgetResponse
@@ -133,6 +134,8 @@ class PeccNode(object):
                                config.move_base_ns + '/feedback', config.pose_timeout_s)
         self.diagnostics = PeccDiagnostics(self)
         self._subscribe()
+        self.estimate = EstimateService(self, config.make_plan_service, config.make_plan_timeout_s,
+                                        config.estimate_goal_tolerance_m, config.move_base_ns + '/current_goal')
         rospy.loginfo('pecc_node: profile %s (%d pairs), rails %s, speed via %s, frequency via %s, mode %s',
                       self.profile.source, self.profile.pair_count, ', '.join(r.name for r in config.rails),
                       config.speed_server, config.frequency_backend, self.controller.settings.mode)

@@ -22,7 +22,9 @@ ROS API (the README's "sim_agr" section has the same with every default)
                  /ina_publisher/<rail> and /ina_publisher/total (std_msgs/Float64, W);
                  ~true_energy_j (std_msgs/Float64, J, the task's ground truth);
                  ~last_task (std_msgs/String, latched: the finished task's summary as JSON)
-  Services       /move_base/DWAPlannerROS/set_parameters (dynamic_reconfigure, DWA's names and limits)
+  Services       /move_base/DWAPlannerROS/set_parameters (dynamic_reconfigure, DWA's names and limits);
+                 /move_base/make_plan (nav_msgs/GetPlan, ~make_plan_service; refused during a task, as
+                 move_base refuses: ros.sim.make_plan)
   Parameters     see _read_parameters(); ~cpufreq_root is set by the node (the tree's cpu root)
 """
 import json
@@ -51,6 +53,7 @@ from pecc_ros1.param_checks import (ConfigError, check_choice, check_int, check_
                                     check_text)
 from pecc_ros1.ros import params
 from pecc_ros1.ros.sim.dwa_standin import DwaStandin
+from pecc_ros1.ros.sim.make_plan import SimMakePlan
 from pecc_ros1.ros.robot.ina_publisher import topic_name_for
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.sim import compute
@@ -186,6 +189,8 @@ class SimAgrNode(object):
         self.server = actionlib.SimpleActionServer(self.action_name, MoveBaseAction, auto_start=False)
         self.server.register_goal_callback(self._on_goal)
         self.server.start()
+        make_plan_service = params.get('make_plan_service', '/%s/make_plan' % self.action_name.strip('/'), check_text)
+        self.make_plan = SimMakePlan(self, make_plan_service, self.path_message)
         rospy.Subscriber(self.simple_goal_topic, PoseStamped, self._on_simple_goal, queue_size=2)
         self._scan_angles = beam_angles_rad(SCAN_BEAMS)
         self._schedules = dict((name, _Schedule(rate)) for name, rate in (
@@ -455,19 +460,24 @@ class SimAgrNode(object):
         points = self.session.plan_xy_m
         if points is None:
             return
+        path = self.path_message(points.tolist())
+        # NavfnROS publishes each plan twice, back to back: subscribers must take repeats in their stride.
+        self.plan_pub.publish(path)
+        self.plan_pub.publish(path)
+
+    def path_message(self, points_xy):
+        """A polyline as a grid planner's nav_msgs/Path (map frame, a pose every ~plan_resolution_m)."""
         path = Path()
         path.header.stamp = rospy.Time.from_sec(self.session.time_s)
         path.header.frame_id = self.global_frame
-        for x_m, y_m, yaw_rad in densify_polyline(points.tolist(), self.plan_resolution_m):
+        for x_m, y_m, yaw_rad in densify_polyline(points_xy, self.plan_resolution_m):
             pose = PoseStamped()
             pose.header = path.header
             pose.pose.position.x = x_m
             pose.pose.position.y = y_m
             pose.pose.orientation = yaw_quaternion(yaw_rad)
             path.poses.append(pose)
-        # NavfnROS publishes each plan twice, back to back: subscribers must take repeats in their stride.
-        self.plan_pub.publish(path)
-        self.plan_pub.publish(path)
+        return path
 
     def _publish_rails(self):
         readings = self.session.read_rails()
