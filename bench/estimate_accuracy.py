@@ -21,7 +21,7 @@ from pecc_ros1.evaluation.backend import SimBackend  # noqa: E402
 from pecc_ros1.evaluation.runner import run_task  # noqa: E402
 from pecc_ros1.policy import Settings  # noqa: E402
 from pecc_ros1.profile import REFERENCE_PROFILE, Profile  # noqa: E402
-from pecc_ros1.sim.routes import get_route  # noqa: E402
+from pecc_ros1.sim.routes import KIND_BLOCKING, get_route, unknown_obstacles  # noqa: E402
 
 PACKAGE = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
 
@@ -56,13 +56,17 @@ def main():
                 run = run_task(backend, route, seed, profile, cal_settings, budget_j)
                 rows.append(('cal x%.2f time s' % factor, priced.cal_time_s, run.duration_s))
                 rows.append(('cal x%.2f EBU' % factor, priced.cal_ebu, run.energy_j / budget_j))
+            blocked = any(obstacle.kind == KIND_BLOCKING for obstacle in unknown_obstacles(route, seed))
             for what, guess, driven in rows:
-                errors.setdefault(what, []).append(abs(error_pct(guess, driven)))
+                errors.setdefault(what, []).append((blocked, abs(error_pct(guess, driven))))
                 print('%-5s %4d  %-15s %9.2f %8.2f %+6.1f %%' % (route, seed, what, guess, driven,
                                                                error_pct(guess, driven)))
-    print('mean |error| over %d route x seed runs:' % (len(args.routes) * len(args.seeds)))
+    print('mean |error| (max) over %d route x seed runs: all; without / with an obstacle blocking the path'
+          % (len(args.routes) * len(args.seeds)))
     for what, values in errors.items():
-        print('  %-15s %5.1f %% (max %.1f %%)' % (what, statistics.mean(values), max(values)))
+        parts = [[error for _, error in values]] + [[e for b, e in values if b == flag] for flag in (False, True)]
+        print('  %-16s' % what + '  '.join('%5.1f %% (%4.1f %%)' % (statistics.mean(part), max(part))
+                                          if part else '  -' for part in parts))
 
 
 if __name__ == '__main__':

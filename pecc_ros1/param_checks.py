@@ -19,7 +19,7 @@ _RAIL_TYPE_ALIASES = {
     'batterystate': 'BatteryState', 'sensor_msgs/batterystate': 'BatteryState',
 }
 POSE_SOURCES = ('auto', 'tf', 'feedback')
-FREQUENCY_BACKENDS = ('cpufreq', 'nvpmodel', 'none')
+FREQUENCY_BACKENDS = ('cpufreq', 'nvpmodel', 'nvpmodel_cpufreq', 'none')
 CPUFREQ_METHODS = ('userspace', 'minmax')
 SOLVERS = ('exact', 'milp')
 # The speeds S of a table built from ~models_dir: (parameter, default [m/s]) for s_min, s_max, s_step.
