@@ -11,6 +11,7 @@ import zlib
 from typing import List, Optional, Sequence, Tuple
 
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MAX_SPEED_CAPS, MIN_PLAUSIBLE_F_HZ, PAPER_S_MPS
+from pecc_ros1.profile import PLAUSIBLE_RANGES
 from pecc_ros1.profiling.sweep import SweepError, SweepPoint
 from pecc_ros1.sweep_log import run_key
 
@@ -55,6 +56,11 @@ def parse_speeds(text):
     bad = [v for v in values if not (math.isfinite(v) and v > 0)]
     if bad:
         raise SweepError('--s-max-list: speed caps must be positive, got %g' % bad[0])
+    low, high = PLAUSIBLE_RANGES['s_max']
+    implausible = [v for v in values if not low < v <= high]
+    if implausible:
+        raise SweepError('--s-max-list: %g m/s is outside the plausible range (%g, %g] m/s: a profile with it '
+                         'would not load' % (implausible[0], low, high))
     return sorted({round(v, 6) for v in values})
 
 

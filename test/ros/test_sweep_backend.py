@@ -5,6 +5,7 @@ rails' mean power, e2e latency, distance, speed and RD per run, records an unrea
 run, restores DWA and cpufreq at the end, and its command line resumes a log (the fake robot:
 sweep_fake_robot.py, whose rails, latency and speed are known functions of the pair)."""
 import io
+import math
 import os
 import shutil
 import subprocess
@@ -159,6 +160,10 @@ class TestSweepBackend(unittest.TestCase):
         self.assertIn('move_base action server /nowhere not available', stream.getvalue())
         self.assertFalse(os.path.exists(out))
         self.assertEqual(self.governor(), 'schedutil')
+
+    def test_5_dwa_cap_range_comes_from_the_server_descriptions(self):
+        # cfg/DWAPlanner.cfg, as DWA's own: max_vel_x has no range, max_vel_trans 0..inf
+        self.assertEqual(sweep_backend.dwa_cap_range('/move_base/DWAPlannerROS', 10.0), (0.0, math.inf))
 
 
 if __name__ == '__main__':

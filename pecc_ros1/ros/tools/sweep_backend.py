@@ -30,6 +30,7 @@ import time
 from typing import Dict, List, Optional, Tuple
 
 import actionlib
+import rosgraph
 import rospy
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Twist
@@ -41,11 +42,14 @@ from std_msgs.msg import Float64
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ
 from pecc_ros1.profiling import cli as profiling_cli
 from pecc_ros1.profiling.goals import RouteGoals, load_route_goals
+from pecc_ros1.profiling.grid import parse_frequencies, parse_speeds
 from pecc_ros1.profiling.recorder import RunRecorder
 from pecc_ros1.profiling.sweep import BackendError, SweepError
 from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
 from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency, speed_of
 from pecc_ros1.ros.rosconsole import route_core_logging
+from pecc_ros1.ros.tools.processes import master_is_up
+from pecc_ros1.sweep_log import SweepLog, SweepLogError
 from pecc_ros1.actuators.speed import SpeedActuator
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 
@@ -373,11 +377,70 @@ def add_ros_arguments(parser):
                        help='for move_base, the DWA server and the rails (default 30 s)')
 
 
-def backend_from_args(args):
-    # type: (argparse.Namespace) -> RosSweepBackend
+def check_inputs(args):
+    # type: (argparse.Namespace) -> RouteGoals
+    """Everything that needs no ROS, checked before waiting for the master: the route file, --rails,
+    the sweep log (a device or a broken log), --f-hz and --s-max-list. Returns the route."""
     if not args.goals:
         raise SweepError('--backend ros needs --goals ROUTE.yaml (the goals move_base drives)')
     route = load_route_goals(args.goals)
+    if args.rails:
+        parse_rails_option(args.rails)
+    SweepLog(args.out)
+    if args.f_hz:
+        parse_frequencies(args.f_hz)
+    if args.s_max_list:
+        parse_speeds(args.s_max_list)
+    return route
+
+
+def wait_for_master(timeout_s, master_uri=None):
+    # type: (float, Optional[str]) -> None
+    """Until the ROS master answers (rospy.init_node would wait for ever); BackendError after timeout_s."""
+    uri = master_uri or rosgraph.get_master_uri()
+    deadline = time.monotonic() + timeout_s
+    while not master_is_up(uri, '/' + NODE_NAME):
+        if time.monotonic() > deadline:
+            raise BackendError('no ROS master at %s after %g s (is roscore running? ROS_MASTER_URI?; '
+                               '--connect-timeout-s waits longer)' % (uri, timeout_s))
+        time.sleep(0.2)
+
+
+def dwa_cap_range(server_name, timeout_s):
+    # type: (str, float) -> Tuple[float, float]
+    """The speed caps the DWA server takes without clamping: the intersection of its max_vel_x and
+    max_vel_trans ranges (parameter_descriptions); (0, inf) when it does not describe them."""
+    from dynamic_reconfigure.client import Client  # only for the check
+    try:
+        client = Client(server_name, timeout=timeout_s)
+    except rospy.ROSException as error:
+        raise BackendError('DWA server %s: %s' % (server_name, error))
+    try:
+        descriptions = client.get_parameter_descriptions(timeout=timeout_s) or []
+    finally:
+        client.close()
+    low, high = 0.0, math.inf
+    for description in descriptions:
+        if description.get('name') in ('max_vel_x', 'max_vel_trans'):
+            low = max(low, float(description.get('min', low)))
+            high = min(high, float(description.get('max', high)))
+    return low, high
+
+
+def check_caps(s_list_mps, cap_range_mps, server_name):
+    # type: (List[float], Tuple[float, float], str) -> None
+    """SweepError for a cap the DWA server would clamp (the run would drive another cap than logged)."""
+    low, high = cap_range_mps
+    outside = [s for s in s_list_mps if not low <= s <= high]
+    if outside:
+        raise SweepError('--s-max-list: %g m/s is outside the caps %s accepts (max_vel_x, max_vel_trans within '
+                         '%g..%g m/s): it would clamp it' % (outside[0], server_name, low, high))
+
+
+def backend_from_args(args, route=None):
+    # type: (argparse.Namespace, Optional[RouteGoals]) -> RosSweepBackend
+    if route is None:
+        route = check_inputs(args)
     if args.route:
         route.name = args.route
     rails = parse_rails_option(args.rails) if args.rails else discover_rails(args.rails_ns, args.connect_timeout_s)
@@ -401,12 +464,25 @@ def main(argv=None):
     which cancels the goal and restores the robot before ROS shuts down."""
     argv = rospy.myargv(sys.argv)[1:] if argv is None else list(argv)
     args = profiling_cli.build_parser(add_ros_arguments).parse_args(argv)
+    try:
+        route = check_inputs(args)
+        wait_for_master(args.connect_timeout_s)
+    except (SweepError, SweepLogError, BackendError) as error:
+        sys.stderr.write('profile_sweep: error: %s\n' % error)
+        return 2
     rospy.init_node(NODE_NAME, anonymous=True, disable_signals=True)
     route_core_logging()
     try:
         try:
-            backend = backend_from_args(args)
+            backend = backend_from_args(args, route)
         except (SweepError, BackendError) as error:
+            sys.stderr.write('profile_sweep: error: %s\n' % error)
+            return 2
+        try:
+            _f_hz_list, s_list = profiling_cli.grid_for(args, backend)
+            check_caps(s_list, dwa_cap_range(args.dwa_server, min(args.connect_timeout_s, 5.0)), args.dwa_server)
+        except (SweepError, BackendError) as error:
+            backend.close()
             sys.stderr.write('profile_sweep: error: %s\n' % error)
             return 2
         return profiling_cli.run_cli(args, backend)
