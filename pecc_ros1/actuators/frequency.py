@@ -13,7 +13,7 @@ import threading
 from typing import Dict, Optional
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError, CpuFreqPermissionError
-from pecc_ros1.hardware.nvpmodel import NvpModel, NvpModelError
+from pecc_ros1.hardware.nvpmodel import NvpModel, NvpModelCpuFreq, NvpModelError
 from pecc_ros1.actuators.worker import LatestRequestWorker
 
 LOG = logging.getLogger(__name__)
@@ -29,18 +29,23 @@ class FrequencyBackendError(Exception):
 
 def make_frequency_backend(kind, cpufreq_root='/sys/devices/system/cpu', cpufreq_method='userspace',
                            nvpmodel_conf='/etc/nvpmodel.conf', nvpmodel_command='nvpmodel', nvpmodel_modes=None):
-    """The backend object for kind 'cpufreq' | 'nvpmodel' | 'none' (None); FrequencyBackendError if it fails."""
+    """The backend object for kind 'cpufreq' | 'nvpmodel' | 'nvpmodel_cpufreq' | 'none' (None);
+    FrequencyBackendError if it fails. nvpmodel switches modes (cap, cores and other clocks: the profile
+    must be swept over modes); nvpmodel_cpufreq enters MAXN once and pins with cpufreq."""
     try:
         if kind == 'cpufreq':
             return CpuFreq(cpufreq_root, method=cpufreq_method)
         if kind == 'nvpmodel':
             return NvpModel(nvpmodel_conf, command=nvpmodel_command, mode_for_f_hz=nvpmodel_modes,
                             cpufreq_root=cpufreq_root)
+        if kind == 'nvpmodel_cpufreq':
+            return NvpModelCpuFreq(NvpModel(nvpmodel_conf, command=nvpmodel_command, cpufreq_root=cpufreq_root),
+                                   CpuFreq(cpufreq_root, method=cpufreq_method))
     except BACKEND_ERRORS as error:
         raise FrequencyBackendError('frequency backend %s: %s' % (kind, error))
     if kind == 'none':
         return None
-    raise FrequencyBackendError('frequency backend %r: one of cpufreq, nvpmodel, none' % (kind,))
+    raise FrequencyBackendError('frequency backend %r: one of cpufreq, nvpmodel, nvpmodel_cpufreq, none' % (kind,))
 
 
 def _advice(error):
@@ -65,6 +70,7 @@ class FrequencyActuator(object):
         self.applied_f_hz = None  # type: Optional[float]
         self.writes = 0
         self.restores = 0
+        self.backend_status = None  # type: Optional[str]  # nvpmodel: mode, cores online, measured frequency
         self._touched = False  # a write was attempted since the last restore
         self._worker = LatestRequestWorker('pecc-frequency', self._handle) if backend is not None else None
         if unavailable_reason:
@@ -82,6 +88,7 @@ class FrequencyActuator(object):
             self._disable('cannot read the current settings (needed to restore them): %s' % error)
             return
         LOG.info('frequency backend %s: %r; found %r', self.kind, self.backend, self._snapshot)
+        self._refresh_status()
 
     @property
     def enabled(self):
@@ -126,7 +133,7 @@ class FrequencyActuator(object):
         with self._lock:
             return {'backend': self.kind, 'enabled': self.enabled, 'error': self.disabled_reason,
                     'requested_f_hz': self.requested_f_hz, 'applied_f_hz': self.applied_f_hz,
-                    'writes': self.writes, 'restores': self.restores}
+                    'writes': self.writes, 'restores': self.restores, 'backend_status': self.backend_status}
 
     # ------------------------------------------------------------------ worker
     def _handle(self, request):
@@ -150,6 +157,21 @@ class FrequencyActuator(object):
             self.applied_f_hz = applied_f_hz
             self.writes += 1
         LOG.info('CPU frequency %.4g GHz applied (%s, asked %.4g GHz)', applied_f_hz / 1e9, self.kind, f_hz / 1e9)
+        self._refresh_status()
+
+    def _refresh_status(self):
+        # type: () -> None
+        """What an nvpmodel backend runs now (mode, cores online, measured scaling_cur_freq), read in the
+        worker or at start, never in the control loop; a backend without status() has none."""
+        status = getattr(self.backend, 'status', None)
+        if status is None:
+            return
+        try:
+            text = status().describe()
+        except BACKEND_ERRORS as error:
+            text = 'unknown: %s' % error
+        with self._lock:
+            self.backend_status = text
 
     def _restore(self):
         # type: () -> None
@@ -165,6 +187,7 @@ class FrequencyActuator(object):
             self.applied_f_hz = None
             self.restores += 1
         LOG.info('CPU frequency settings found at start restored (%s)', self.kind)
+        self._refresh_status()
 
     def _disable(self, reason):
         # type: (str) -> None

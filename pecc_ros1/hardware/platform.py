@@ -211,3 +211,15 @@ def write_sidecar(path, state):
         json.dump(state.as_dict(), handle, indent=1, sort_keys=True)
         handle.write('\n')
     os.rename(temporary, path)
+
+
+def startup_warnings(profile_comments, cpu_root, nvpmodel_command, frequency_backend):
+    # type: (Iterable[str], str, Optional[Union[str, Sequence[str]]], str) -> List[str]
+    """What pecc_node says at start about the platform: against the profile's 'platform:' line when it
+    has one (mode and cores), else cores offline only. Not for the nvpmodel backends, which set the mode
+    themselves."""
+    if frequency_backend in ('nvpmodel', 'nvpmodel_cpufreq'):
+        return []
+    now = read_platform_state(cpu_root, nvpmodel_command)
+    swept = platform_from_comments(profile_comments)
+    return stock_warnings(now) if swept is None else compare(swept, now)

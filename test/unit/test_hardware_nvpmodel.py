@@ -458,3 +458,23 @@ def test_combined_backend_needs_an_uncapped_mode(tmp_path):
     cpu_root = fs.make_xavier_cpufreq_tree(str(tmp_path / 'sys'))
     with pytest.raises(NvpModelError, match='no mode with an uncapped CPU'):
         NvpModelCpuFreq(NvpModel(conf, command='true', cpufreq_root=cpu_root), CpuFreq(cpu_root))
+
+
+def test_the_actuator_builds_the_combined_backend_and_reports_what_runs(rig):
+    from pecc_ros1.actuators.frequency import FrequencyActuator, make_frequency_backend
+    cpu_root, conf, script = rig
+    NvpModel(conf, command=script, cpufreq_root=cpu_root).set_mode(2)
+    backend = make_frequency_backend('nvpmodel_cpufreq', cpufreq_root=cpu_root, nvpmodel_conf=conf,
+                                     nvpmodel_command=script)
+    assert isinstance(backend, NvpModelCpuFreq)
+    actuator = FrequencyActuator(backend, 'nvpmodel_cpufreq')
+    actuator.start()
+    assert actuator.state()['backend_status'].startswith('nvpmodel mode 2 MODE_15W: 4 cores online')
+    actuator.request(1.5e9)
+    assert actuator.wait_idle(10.0)
+    fs.sync_cur_freq(cpu_root)
+    actuator._refresh_status()
+    assert actuator.state()['backend_status'] == ('nvpmodel mode 0 MAXN: 8 cores online (0,1,2,3,4,5,6,7), '
+                                                  'running 1.498 GHz (scaling_cur_freq), cap 2.266 GHz')
+    assert actuator.shutdown(10.0)
+    assert fs.fake_nvpmodel_mode(script) == 2

@@ -151,6 +151,10 @@ class PeccDiagnostics(object):
             stat.summary(OK, 'settings found at start in force (%s)' % state['backend'])
         for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores'):
             stat.add(key, state[key])
+        if state.get('backend_status'):   # nvpmodel: the mode, the cores online, the measured frequency
+            stat.add('running', state['backend_status'])
+        for warning in getattr(self.node, 'platform_warnings', ()):
+            stat.mergeSummary(WARN, warning)
         return stat
 
     def diagnose_budget(self, stat):

@@ -37,6 +37,7 @@ from pecc_ros1.actuators.speed import SpeedActuator
 from pecc_ros1.cfg import PECCConfig
 from pecc_ros1.controller import TaskController
 from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
+from pecc_ros1.hardware import platform
 from pecc_ros1.ledger_file import set_aside_cut_ledger_line
 from pecc_ros1.msg import PeccStatus
 from pecc_ros1.param_checks import ConfigError, settings_from_config
@@ -123,6 +124,11 @@ class PeccNode(object):
         self.speed = SpeedActuator(config.speed_server, DynamicReconfigureSpeedClient,
                                    connect_timeout_s=config.speed_timeout_s, retry_max_s=config.speed_retry_max_s)
         self.frequency = self._make_frequency_actuator()
+        # The power mode and cores against the profile's (hardware.platform); in /diagnostics too.
+        self.platform_warnings = platform.startup_warnings(self.profile.comments, config.cpufreq_root,
+                                                           config.nvpmodel_command, config.frequency_backend)
+        for warning in self.platform_warnings:
+            rospy.logwarn('pecc_node: %s' % warning)
         self.status_pub = rospy.Publisher('~status', PeccStatus, queue_size=1, latch=True)
         # The cap PECC chose (before the guard), so the guard can release once it is safe at that speed.
         self.chosen_cap_pub = rospy.Publisher('~chosen_speed_cap_mps', Float64, queue_size=1, latch=True)
