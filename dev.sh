@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Set-up and entry point for a development machine (Debian 12 with Debian's ROS 1 packages, root).
 #   ./dev.sh demo   installs whatever is missing, then runs the demo
-#   ./dev.sh test   installs whatever is missing, then runs every test (pytest, vermin, rostest)
+#   ./dev.sh test   installs whatever is missing, then runs every check and test (vermin, ruff, mypy,
+#                   pytest, pytest on the robot's Python 3.6 where one is on the machine, rostest)
 #   ./dev.sh setup  only the installation
 # Idempotent: a second run installs nothing and rebuilds only what changed.
-# It leaves a venv in .venv/ and a catkin workspace in .ws/ (both git-ignored);
+# It leaves a venv in .venv/, a catkin workspace in .ws/ and, for the tests, a Python 3.6 venv in .venv36/
+# (all git-ignored);
 # `source .ws/devel/setup.bash` then makes `rosrun pecc_ros1 ...` work with the venv's packages.
 set -euo pipefail
 
@@ -52,6 +54,37 @@ ensure_venv() {
   fi
 }
 
+# The robot's Python: pyenv's 3.6 (or a python3.6 on PATH), checked to be 3.6 indeed.
+find_python36() {
+  local candidate
+  for candidate in "${PYTHON36:-}" "$(command -v python3.6 || true)" \
+      "${PYENV_ROOT:-${HOME:-/root}/.pyenv}"/versions/3.6*/bin/python3.6; do
+    [ -n "$candidate" ] && [ -x "$candidate" ] || continue
+    if "$candidate" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 6))' 2>/dev/null; then
+      echo "$candidate"
+      return 0
+    fi
+  done
+  return 1
+}
+
+ensure_venv36() {
+  local python36=$1 want have
+  if [ ! -x .venv36/bin/python ]; then
+    log "creating .venv36 from $python36 (the robot's Python 3.6, its pins in requirements-robot.txt)"
+    "$python36" -m venv .venv36 || return 1
+  fi
+  want=$(sha256sum requirements-robot.txt | cut -d' ' -f1)
+  have=$(cat .venv36/.requirements.sha256 2>/dev/null || true)
+  if [ "$want" != "$have" ]; then
+    log "installing the robot's pinned packages into .venv36 (requirements-robot.txt, wheels only)"
+    # Called where errexit does not act (run_pytest36 || ...): each step checks its own status.
+    .venv36/bin/pip install -q --disable-pip-version-check pip==21.3 || return 1
+    .venv36/bin/pip install -q --disable-pip-version-check --only-binary :all: -r requirements-robot.txt || return 1
+    echo "$want" > .venv36/.requirements.sha256
+  fi
+}
+
 link_package_into_workspace() {
   # The package is the repository root, which holds .ws/ and .venv/ itself. A symlink to the root
   # would put the workspace inside its own source space, and rosrun (find -L) would then see every
@@ -91,15 +124,38 @@ in_workspace() {
   "$@"
 }
 
+CHECKED=(pecc_ros1 nodes scripts test bench setup.py)
+
 run_vermin() {
   log "vermin: the code must run on Python 3.6 (robot side)"
   .venv/bin/vermin -t=3.6- --violations --backport typing --no-parse-comments --eval-annotations \
-    --no-tips -q pecc_ros1 scripts test bench
+    --no-tips -q "${CHECKED[@]}"
+}
+
+run_ruff() {
+  log "ruff: pyflakes and pycodestyle (ruff.toml)"
+  .venv/bin/ruff check --quiet --output-format concise "${CHECKED[@]}"
+}
+
+run_mypy() {
+  log "mypy: the # type: comments (mypy.ini)"
+  .venv/bin/mypy
 }
 
 run_pytest() {
   log "pytest: the ROS-free core"
   .venv/bin/python -m pytest test/unit
+}
+
+run_pytest36() {
+  local python36
+  if ! python36=$(find_python36); then
+    log "no Python 3.6 on this machine: the unit tests on the robot's Python are not run (vermin checks the syntax)"
+    return 0
+  fi
+  ensure_venv36 "$python36" || return 1
+  log "pytest on the robot's Python 3.6 (.venv36: numpy 1.19, pulp 2.7, no ROS, torch or matplotlib)"
+  .venv36/bin/python -m pytest -p no:cacheprovider test/unit
 }
 
 run_rostest() {
@@ -121,7 +177,10 @@ run_rostest() {
 run_tests() {
   local failed=0
   run_vermin || failed=1
+  run_ruff || failed=1
+  run_mypy || failed=1
   run_pytest || failed=1
+  run_pytest36 || failed=1
   in_workspace run_rostest || failed=1
   if [ "$failed" -ne 0 ]; then log "FAILED"; exit 1; fi
   log "all tests passed"

@@ -50,6 +50,7 @@ def test_a_missing_profile_is_reported(tmp_path, capsys):
 
 @pytest.fixture(scope='module')
 def written(tmp_path_factory):
+    pytest.importorskip('matplotlib', reason='matplotlib draws the plots: a development-machine package')
     out = tmp_path_factory.mktemp('eval')
     profile = out / 'fake_profile.csv'
     from test_evaluation_fakes import fake_profile

@@ -108,6 +108,7 @@ def test_a_world_reaches_the_simulated_robot():
 
 @pytest.fixture(scope='module')
 def two_worlds(tmp_path_factory):
+    pytest.importorskip('matplotlib', reason='matplotlib draws the plots: a development-machine package')
     spec = grid.GridSpec(routes=('A',), rd_des_m=(0.31,), budget_factors=(1.0, 1.3), seeds=2,
                          controllers=('ee', 'pecc0', 'pecc_delta', 'pecc_cal'))
     backends = collections.OrderedDict([('first', FakeBackend()), ('second', FakeBackend())])
