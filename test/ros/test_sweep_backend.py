@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import unittest
 
@@ -18,6 +19,7 @@ import rospkg
 import rospy
 import rostest
 from dynamic_reconfigure.client import Client
+from std_msgs.msg import Float64
 
 from pecc_ros1.profiling import cli, grid, sweep
 from pecc_ros1.testing import fake_sysfs
@@ -164,6 +166,53 @@ class TestSweepBackend(unittest.TestCase):
     def test_5_dwa_cap_range_comes_from_the_server_descriptions(self):
         # cfg/DWAPlanner.cfg, as DWA's own: max_vel_x has no range, max_vel_trans 0..inf
         self.assertEqual(sweep_backend.dwa_cap_range('/move_base/DWAPlannerROS', 10.0), (0.0, math.inf))
+
+    def advertise_later(self, topic, delay_s):
+        """A rail publisher that registers delay_s from now, as a second INA chip found later would."""
+        publishers = []
+        timer = threading.Timer(delay_s, lambda: publishers.append(rospy.Publisher(topic, Float64, queue_size=1)))
+        timer.start()
+        self.addCleanup(timer.cancel)
+        self.addCleanup(lambda: [publisher.unregister() for publisher in publishers])
+
+    def test_6_a_rail_advertised_late_is_still_in_the_sweep(self):
+        first = rospy.Publisher('/late_ina/cpu', Float64, queue_size=1)
+        self.addCleanup(first.unregister)
+        self.advertise_later('/late_ina/motors', 1.0)
+        rails = sweep_backend.discover_rails('/late_ina', 20.0)
+        self.assertEqual(sorted(rails), ['cpu', 'motors'])
+
+    def test_7_discovery_waits_for_every_rail_ina_publisher_names(self):
+        rospy.set_param('/named_ina/rails', ['CPU', 'MOTORS', 'GPU'])
+        self.addCleanup(rospy.delete_param, '/named_ina/rails')
+        first = rospy.Publisher('/named_ina/cpu', Float64, queue_size=1)
+        self.addCleanup(first.unregister)
+        self.advertise_later('/named_ina/motors', sweep_backend.RAILS_STABLE_S + 1.0)  # beyond the stable wait
+        with self.assertRaises(sweep_backend.BackendError) as caught:
+            sweep_backend.discover_rails('/named_ina', sweep_backend.RAILS_STABLE_S + 3.0)
+        self.assertIn('/named_ina/rails names cpu, gpu, motors, but /named_ina/gpu is not advertised',
+                      str(caught.exception))
+        self.advertise_later('/named_ina/gpu', 0.5)
+        self.assertEqual(sorted(sweep_backend.discover_rails('/named_ina', 20.0)), ['cpu', 'gpu', 'motors'])
+
+    def test_8_a_log_recorded_with_other_rails_is_refused_before_the_sweep(self):
+        out = os.path.join(self.tmp, 'other_rails.csv')
+        log = SweepLog(out)
+        record = dict((name, 1.0) for name in ('duration_s', 'distance_m', 'energy_j', 'power_w', 'latency_mean_s',
+                                               'latency_p95_s', 'latency_max_s', 'avg_speed_mps', 'rd_m'))
+        record.update(f_hz=F_MAX_HZ, s_max_mps=0.8, run=0, route='fake_L', succeeded=True, power_cpu_w=1.0)
+        log.append(record)
+        script = os.path.join(rospkg.RosPack().get_path('pecc_ros1'), 'scripts', 'profile_sweep')
+        command = [sys.executable, script] + self.arguments(out, self.route_file, '--f-hz', '%.0f' % F_MAX_HZ,
+                                                            '--s-max-list', '0.8', '--runs', '2', '--quiet')
+        result = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=120,
+                                universal_newlines=True)
+        self.assertEqual(result.returncode, 2, result.stderr)
+        self.assertIn('profile_sweep: rails: cpu (/fake_ina/cpu), motors (/fake_ina/motors)\n', result.stderr)
+        self.assertIn('%s was recorded with the rails power_cpu_w; this sweep meters power_cpu_w, power_motors_w '
+                      '(not metered now: none; new: power_motors_w)' % out, result.stderr)
+        self.assertEqual(len(read_runs(out)), 1)
+        self.assertEqual(self.governor(), 'schedutil')
 
 
 if __name__ == '__main__':

@@ -47,9 +47,11 @@ from pecc_ros1.profiling.recorder import RunRecorder
 from pecc_ros1.profiling.sweep import BackendError, SweepError
 from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
 from pecc_ros1.ros.robot.latency_monitor import ScanCommandLatency, speed_of
+from pecc_ros1.param_checks import ConfigError
+from pecc_ros1.ros.robot import ina_publisher
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.ros.tools.processes import master_is_up
-from pecc_ros1.sweep_log import SweepLog, SweepLogError
+from pecc_ros1.sweep_log import SweepLog, SweepLogError, rail_column
 from pecc_ros1.actuators.speed import SpeedActuator
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 
@@ -59,6 +61,7 @@ STATE_NAMES = dict((getattr(GoalStatus, name), name) for name in (
     'LOST'))
 CAP_APPLIED_TOLERANCE_MPS = 1e-3
 TOTAL_RAIL = 'total'  # ina_publisher's sum of the rails: not a rail of its own
+RAILS_STABLE_S = 2.0  # the rail topics must stay the same this long: a publisher advertises them one by one
 
 
 def parse_rails_option(text):
@@ -77,21 +80,54 @@ def parse_rails_option(text):
     return rails
 
 
-def discover_rails(namespace, timeout_s):
-    # type: (str, float) -> Dict[str, str]
-    """Every std_msgs/Float64 topic in namespace except its total (ina_publisher's layout)."""
+def expected_rail_topics(namespace):
+    # type: (str) -> Optional[List[str]]
+    """The rail topics ina_publisher's ~rails parameter (namespace + 'rails', on the master) says it will
+    publish, names as in namespace; None when it lists none (it publishes every rail it finds)."""
+    value = rospy.get_param(namespace + 'rails', None)
+    try:
+        names = ina_publisher.parse_rails(value)
+    except ConfigError:
+        return None  # ina_publisher refuses it itself
+    return sorted(ina_publisher.topic_name_for(name) for name in names) or None
+
+
+def _rail_topics_in(namespace):
+    # type: (str) -> Dict[str, str]
+    return dict((topic[len(namespace):], topic) for topic, kind in rospy.get_published_topics(namespace)
+                if kind == 'std_msgs/Float64' and topic.startswith(namespace)
+                and '/' not in topic[len(namespace):] and topic[len(namespace):] != TOTAL_RAIL)
+
+
+def discover_rails(namespace, timeout_s, stable_s=RAILS_STABLE_S):
+    # type: (str, float, float) -> Dict[str, str]
+    """Every std_msgs/Float64 topic in namespace except its total (ina_publisher's layout), once the set
+    has not changed for stable_s and holds every rail ina_publisher's ~rails names (when it names any):
+    a rail advertised a moment after the first would otherwise be left out of the whole sweep."""
     namespace = rospy.resolve_name(namespace).rstrip('/') + '/'
+    expected = expected_rail_topics(namespace)
     deadline = time.monotonic() + timeout_s
+    rails, changed_s = {}, time.monotonic()  # type: Dict[str, str], float
     while True:
-        rails = dict((topic[len(namespace):], topic) for topic, kind in rospy.get_published_topics(namespace)
-                     if kind == 'std_msgs/Float64' and topic.startswith(namespace)
-                     and '/' not in topic[len(namespace):] and topic[len(namespace):] != TOTAL_RAIL)
-        if rails or time.monotonic() > deadline or rospy.is_shutdown():
+        found = _rail_topics_in(namespace)
+        now_s = time.monotonic()
+        if found != rails:
+            rails, changed_s = found, now_s
+        missing = sorted(set(expected or []) - set(rails))
+        if rails and not missing and now_s - changed_s >= stable_s:
+            return rails
+        if now_s > deadline or rospy.is_shutdown():
             break
-        time.sleep(0.5)
+        time.sleep(0.2)
     if not rails:
-        raise BackendError('no std_msgs/Float64 rail topic in %s after %.0f s (is ina_publisher running? '
+        raise BackendError('no std_msgs/Float64 rail topic in %s after %g s (is ina_publisher running? '
                            'or give --rails NAME=TOPIC,...)' % (namespace, timeout_s))
+    if missing:
+        raise BackendError('%srails names %s, but %s is not advertised after %g s (found: %s)' % (
+            namespace, ', '.join(expected or []), ', '.join(namespace + name for name in missing), timeout_s,
+            ', '.join(sorted(rails))))
+    rospy.logwarn('%s: the rail topics in %s still changed %.1f s ago; taking %s' % (
+        rospy.get_name(), namespace, time.monotonic() - changed_s, ', '.join(sorted(rails))))
     return rails
 
 
@@ -437,6 +473,18 @@ def check_caps(s_list_mps, cap_range_mps, server_name):
                          '%g..%g m/s): it would clamp it' % (outside[0], server_name, low, high))
 
 
+def check_log_rails(log, rail_names):
+    # type: (SweepLog, List[str]) -> None
+    """SweepError when a log being resumed was recorded with other rails than this sweep meters: its
+    runs would not add up to the same power (the log's header names its rails)."""
+    recorded = sorted(log.rail_columns)
+    metered = sorted(rail_column(name) for name in rail_names)
+    if recorded and recorded != metered:
+        raise SweepError('%s was recorded with the rails %s; this sweep meters %s (not metered now: %s; new: %s)' % (
+            log.path, ', '.join(recorded), ', '.join(metered), ', '.join(sorted(set(recorded) - set(metered))) or
+            'none', ', '.join(sorted(set(metered) - set(recorded))) or 'none'))
+
+
 def backend_from_args(args, route=None):
     # type: (argparse.Namespace, Optional[RouteGoals]) -> RosSweepBackend
     if route is None:
@@ -478,10 +526,13 @@ def main(argv=None):
         except (SweepError, BackendError) as error:
             sys.stderr.write('profile_sweep: error: %s\n' % error)
             return 2
+        sys.stderr.write('profile_sweep: rails: %s\n' % ', '.join(
+            '%s (%s)' % (name, backend.rails[name]) for name in backend.rail_names()))
         try:
+            check_log_rails(SweepLog(args.out), backend.rail_names())
             _f_hz_list, s_list = profiling_cli.grid_for(args, backend)
             check_caps(s_list, dwa_cap_range(args.dwa_server, min(args.connect_timeout_s, 5.0)), args.dwa_server)
-        except (SweepError, BackendError) as error:
+        except (SweepError, SweepLogError, BackendError) as error:
             backend.close()
             sys.stderr.write('profile_sweep: error: %s\n' % error)
             return 2
