@@ -103,3 +103,19 @@ def test_each_shipped_boards_rails_yaml_is_what_ina_publisher_publishes_there(tm
 def test_the_xavier_nx_and_orin_yamls_meter_the_module_by_vdd_in_alone():
     for board in ('xavier_nx', 'orin_nx'):
         assert [entry['name'] for entry in yaml_rails(BOARDS[board][0])] == ['VDD_IN', INA260_RAIL_NAME]
+
+
+def test_ina_publishers_total_on_an_orin_is_vdd_in_plus_the_motors(tmp_path, monkeypatch):
+    from pecc_ros1.ros.robot import ina_publisher
+
+    class Recorder(object):
+        def __init__(self, topic, *args, **kwargs):
+            self.topic, self.sent = topic, []
+
+        def publish(self, message):
+            self.sent.append(message.data)
+    monkeypatch.setattr(ina_publisher.rospy, 'Publisher', Recorder)
+    node = ina_publisher.InaPublisher(board_reader(str(tmp_path), 'orin_nx'))
+    node.step()
+    assert node._total_publisher.sent == [pytest.approx(8.8 + 6.0)]
+    assert node._rail_publishers['VDD_SOC'].sent == [pytest.approx(2.0)]   # still published on its own

@@ -5,7 +5,10 @@ ROS API
     ~<rail>  (std_msgs/Float64, W)  one per rail, the rail name lowercased: the INA3221 channels
                                     (/ina_publisher/gpu, cpu, soc, cv, vddrq, sys5v on a Xavier) and
                                     the INA260 on the motor supply (/ina_publisher/motors)
-    ~total   (std_msgs/Float64, W)  the sum of the published rails; only for cycles where every rail
+    ~total   (std_msgs/Float64, W)  the power of the published rails: VDD_IN (or POM_5V_IN), where
+                                    present, plus the rails outside the module (its sub-rails are
+                                    inside it), else their sum; never a *_REGEN rail
+                                    (pecc_ros1.hardware.rail_sets); only for cycles where every rail
                                     was read (a partial sum would understate the power)
   Parameters
     ~sysfs_root          (str, '/sys')   where to look for bus/i2c/drivers/{ina3221x,ina3221,ina2xx}
@@ -17,7 +20,9 @@ ROS API
     ~rails               (list, [])      rails to publish, case-insensitive; empty = all found. Names, or
                                          pecc_node's {name, topic, type} list (load the same rails YAML
                                          here): then each topic must be the one this node publishes the
-                                         rail on and the type Float64, else the node refuses to start
+                                         rail on and the type Float64, else the node refuses to start.
+                                         The name <ina260_rail>_REGEN (MOTORS_REGEN) adds the power the
+                                         INA260 sees flowing back while braking (W >= 0; docs/rails.md)
     ~discovery_timeout_s (float, 0.0)    keep looking for the sensors this long at start-up [s]
 
 Reading is done by pecc_ros1.hardware.ina; this node only maps readers to topics. A bad read is
@@ -32,6 +37,7 @@ from typing import Callable, Dict, List, Optional
 import rospy
 from std_msgs.msg import Float64
 
+from pecc_ros1.hardware import rail_sets
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, InaError, open_rail_reader
 from pecc_ros1.param_checks import ConfigError, check_int, check_non_negative, check_positive, check_text
 from pecc_ros1.param_checks import parse_rails as parse_rail_specs
@@ -147,14 +153,16 @@ class InaPublisher(object):
             rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: %d bad reads in %d cycles; latest: %s' % (
                 rospy.get_name(), self.bad_reads, self.steps, errors[-1]))
         elif values:
-            self._total_publisher.publish(Float64(sum(values.values())))
+            self._total_publisher.publish(Float64(rail_sets.total_power_w(values)))
 
 
-def _open_reader(sysfs_root, rails, i2c_bus, ina260_address, ina260_rail, discovery_timeout_s):
+def _open_reader(sysfs_root, rails, i2c_bus, ina260_address, ina260_rail, discovery_timeout_s, rate_hz=50.0):
     deadline = time.monotonic() + max(0.0, discovery_timeout_s)
     while True:
         try:
-            return open_rail_reader(sysfs_root, rails, i2c_bus, ina260_address, ina260_rail_name=ina260_rail)
+            # The INA260 over I2C averages over one read period (1 / rate_hz).
+            return open_rail_reader(sysfs_root, rails, i2c_bus, ina260_address, ina260_rail_name=ina260_rail,
+                                    poll_period_s=1.0 / rate_hz)
         except InaDeviceError as error:
             if time.monotonic() >= deadline or rospy.is_shutdown():
                 raise
@@ -194,7 +202,7 @@ def main(argv=None):
         settings = _read_settings()
         ina260_rail, rails, rate_hz = settings['ina260_rail'], settings['rails'], settings['rate_hz']
         reader = _open_reader(settings['sysfs_root'], rails, settings['i2c_bus'], settings['ina260_address'],
-                              ina260_rail, settings['discovery_timeout_s'])
+                              ina260_rail, settings['discovery_timeout_s'], rate_hz)
         node = InaPublisher(reader)
     except (ValueError, InaError) as error:  # ConfigError among them
         rospy.logfatal('%s: %s' % (rospy.get_name(), error))
