@@ -65,7 +65,8 @@ INA260_CONVERSION_TIMES_S = (140e-6, 204e-6, 332e-6, 588e-6, 1.1e-3, 2.116e-3, 4
 INA260_CONFIG_FIXED = 0x6000
 INA260_MODE_CONTINUOUS = 0x7
 DEFAULT_POLL_PERIOD_S = 0.02   # ina_publisher's default 50 Hz
-_REGISTER_NAMES = {0x00: 'configuration', 0x01: 'current', 0x02: 'bus voltage', 0x03: 'power', 0xFE: 'manufacturer id', 0xFF: 'die id'}
+_REGISTER_NAMES = {0x00: 'configuration', 0x01: 'current', 0x02: 'bus voltage', 0x03: 'power',
+                   0xFE: 'manufacturer id', 0xFF: 'die id'}
 
 
 class InaError(Exception):
@@ -284,7 +285,8 @@ class Ina3221Iio(SysfsRailReader):
         if os.path.exists(power_path):
             return SysfsRail(name, power_path=power_path, power_units_per_w=1e3)  # mW
         return SysfsRail(name, voltage_path=os.path.join(iio_dir, 'in_voltage%d_input' % channel),
-                         current_path=os.path.join(iio_dir, 'in_current%d_input' % channel), vi_units_per_w=1e6)  # mV x mA
+                         current_path=os.path.join(iio_dir, 'in_current%d_input' % channel),
+                         vi_units_per_w=1e6)  # mV x mA
 
 
 class Ina3221Hwmon(SysfsRailReader):

@@ -546,7 +546,8 @@ class NvpModel(object):
         # type: (int) -> None
         """Run nvpmodel -m mode_id (and, with verify, check with -q that it took)."""
         if mode_id not in self.modes:
-            raise NvpModelError('nvpmodel mode %r is not in %s (modes: %s)' % (mode_id, self.conf_path, sorted(self.modes)))
+            raise NvpModelError('nvpmodel mode %r is not in %s (modes: %s)' % (
+                mode_id, self.conf_path, sorted(self.modes)))
         if mode_id in self.reboot_modes:
             raise NvpModelError('nvpmodel mode %d %s: needs a reboot from the current mode (its TPC_PG_MASK '
                                 'differs); not switched' % (mode_id, self.modes[mode_id].name))

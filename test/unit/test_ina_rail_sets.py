@@ -119,3 +119,12 @@ def test_ina_publishers_total_on_an_orin_is_vdd_in_plus_the_motors(tmp_path, mon
     node.step()
     assert node._total_publisher.sent == [pytest.approx(8.8 + 6.0)]
     assert node._rail_publishers['VDD_SOC'].sent == [pytest.approx(2.0)]   # still published on its own
+
+
+def test_a_sweep_over_ina_publishers_namespace_leaves_the_sub_rails_of_vdd_in_out():
+    from pecc_ros1.ros.tools.sweep_backend import _summed
+    found = {'motors': '/ina_publisher/motors', 'vdd_cpu_gpu_cv': '/ina_publisher/vdd_cpu_gpu_cv',
+             'vdd_in': '/ina_publisher/vdd_in', 'vdd_soc': '/ina_publisher/vdd_soc'}
+    assert _summed(found) == {'motors': '/ina_publisher/motors', 'vdd_in': '/ina_publisher/vdd_in'}
+    xavier = {name.lower(): '/ina_publisher/' + name.lower() for name, _ in fs.XAVIER_RAILS_W}
+    assert _summed(xavier) == xavier

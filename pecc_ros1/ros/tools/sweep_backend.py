@@ -39,6 +39,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
+from pecc_ros1.hardware import rail_sets
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ
 from pecc_ros1.profiling import cli as profiling_cli
 from pecc_ros1.profiling.goals import RouteGoals, load_route_goals
@@ -99,6 +100,17 @@ def _rail_topics_in(namespace):
                 and '/' not in topic[len(namespace):] and topic[len(namespace):] != TOTAL_RAIL)
 
 
+def _summed(rails):
+    # type: (Dict[str, str]) -> Dict[str, str]
+    """The rails whose sum is the power: with VDD_IN (POM_5V_IN) there, not its sub-rails (rail_sets)."""
+    kept = rail_sets.summed_rails(sorted(rails))
+    left_out = sorted(set(rails) - set(kept))
+    if left_out:
+        rospy.loginfo('profile_sweep: %s left out: inside %s, which is metered', ', '.join(left_out),
+                      rail_sets.module_input_rail(rails))
+    return {name: rails[name] for name in kept}
+
+
 def discover_rails(namespace, timeout_s, stable_s=RAILS_STABLE_S):
     # type: (str, float, float) -> Dict[str, str]
     """Every std_msgs/Float64 topic in namespace except its total (ina_publisher's layout), once the set
@@ -115,7 +127,7 @@ def discover_rails(namespace, timeout_s, stable_s=RAILS_STABLE_S):
             rails, changed_s = found, now_s
         missing = sorted(set(expected or []) - set(rails))
         if rails and not missing and now_s - changed_s >= stable_s:
-            return rails
+            return _summed(rails)
         if now_s > deadline or rospy.is_shutdown():
             break
         time.sleep(0.2)
@@ -395,7 +407,8 @@ def add_ros_arguments(parser):
     rails.add_argument('--rails', help='power rails NAME=TOPIC,... (std_msgs/Float64 [W])')
     rails.add_argument('--rails-ns', default='/ina_publisher',
                        help='take every std_msgs/Float64 topic in this namespace but total (default /ina_publisher)')
-    group.add_argument('--frequency-backend', choices=('cpufreq', 'nvpmodel'), default='cpufreq',
+    group.add_argument('--frequency-backend', choices=('cpufreq', 'nvpmodel', 'nvpmodel_cpufreq'),
+                       default='cpufreq',
                        help='how the CPU frequency is set, as pecc_node (default cpufreq)')
     group.add_argument('--cpufreq-root', default='/sys/devices/system/cpu', help='(default %(default)s)')
     group.add_argument('--cpufreq-method', choices=('userspace', 'minmax'), default='userspace',
