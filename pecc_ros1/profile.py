@@ -20,6 +20,7 @@ import csv
 import io
 import math
 import os
+import re
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -37,6 +38,7 @@ PLAUSIBLE_RANGES = {'f_hz': (MIN_PLAUSIBLE_F_HZ, MAX_PLAUSIBLE_F_HZ), 's_max': (
 UNITS = {'f_hz': 'Hz', 's_max': 'm/s', 'power_w': 'W', 'rd_m': 'm'}
 # A 16 x 51 table is ~40 kB; 16 MiB is ~300 000 pairs, far more than a decision can sweep at each tick.
 MAX_PROFILE_BYTES = 16 * 1024 * 1024
+RAILS_COMMENT = 'rails: '  # the '#' line naming the rails power_w sums (rails_comment, profile_rails)
 # The shipped reference profile, relative to the package's directory.
 REFERENCE_PROFILE = os.path.join('config', 'profiles', 'xavier_reference.csv')
 
@@ -224,6 +226,46 @@ def default_profile_path():
         if root:
             candidates += [os.path.join(root, REFERENCE_PROFILE), os.path.join(root, 'pecc_ros1', REFERENCE_PROFILE)]
     return next((path for path in candidates if os.path.isfile(path)), source)
+
+
+def rails_comment(rail_names):
+    # type: (Sequence[str]) -> str
+    """The profile's '#' line naming the rails its power_w sums (train_models writes it)."""
+    return RAILS_COMMENT + ', '.join(rail_names)
+
+
+def profile_rails(comments):
+    # type: (Sequence[str]) -> Optional[List[str]]
+    """The rails a profile's power_w sums, from its 'rails: a, b' comment; None when it does not say."""
+    for comment in comments:
+        if comment.startswith(RAILS_COMMENT):
+            return [name.strip() for name in comment[len(RAILS_COMMENT):].split(',') if name.strip()]
+    return None
+
+
+def rails_mismatch(profile_rail_names, metered_rail_names):
+    # type: (Optional[Sequence[str]], Sequence[str]) -> str
+    """What differs between the rails a profile's power sums and the rails metered against it ('' when
+    they agree or the profile does not say), names compared as ina_publisher's topics (case, separators).
+    A rail the profile has and the meter lacks makes the metered energy fall short of the predictions
+    (budgets overspent); a rail metered but not profiled makes the controller think it overspends."""
+    if profile_rail_names is None:
+        return ''
+    profiled = dict((_rail_key(name), name) for name in profile_rail_names)
+    metered = dict((_rail_key(name), name) for name in metered_rail_names)
+    problems = []
+    missing = sorted(profiled[key] for key in set(profiled) - set(metered))
+    if missing:
+        problems.append('the profile\'s power includes %s, which is not metered' % ', '.join(missing))
+    extra = sorted(metered[key] for key in set(metered) - set(profiled))
+    if extra:
+        problems.append('%s is metered but not in the profile\'s power' % ', '.join(extra))
+    return '; '.join(problems)
+
+
+def _rail_key(name):
+    # type: (str) -> str
+    return re.sub(r'[^a-z0-9]+', '_', name.strip().lower()).strip('_')
 
 
 def read_text(path, max_bytes, what, error_type):

@@ -24,7 +24,7 @@ from pecc_ros1.hardware import platform
 from pecc_ros1.models import table
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, resolve_model_class
 from pecc_ros1.profile import ProfileError
-from pecc_ros1.sweep_log import SweepLogError, read_runs
+from pecc_ros1.sweep_log import SweepLogError, is_rail_column, read_runs
 
 # target -> option naming its class (the files: table.MODEL_FILES)
 CLASS_OPTIONS = (('power_w', 'power_model_class'), ('rd_m', 'rd_model_class'),
@@ -124,7 +124,7 @@ def run(args):
                'profiled_f_hz': sorted({float(r['f_hz']) for r in succeeded}), 'date': reports['power_w']['date'],
                'model_specs': specs, 'out_dir': os.path.abspath(args.out_dir), 'profile': profile_path,
                'pairs_in_table': len(f_hz_list) * len(s_list_mps), 'models': reports,
-               'platform': _swept_platform_line(args.runs)}
+               'platform': _swept_platform_line(args.runs), 'rails': swept_rails(runs)}
     with io.open(os.path.join(args.out_dir, table.REPORT_FILE), 'w', encoding='utf-8') as stream:
         stream.write(json.dumps(summary, indent=1, sort_keys=True) + u'\n')
     profile = table.profile_from_models(args.out_dir, f_hz_list, s_min_mps=args.s_min, s_max_mps=args.s_max,
@@ -194,6 +194,13 @@ def _make_directory(path):
             os.makedirs(path)
     except OSError as error:
         raise UsageError('--out-dir %s: cannot create it: %s' % (path, error))
+
+
+def swept_rails(runs):
+    # type: (List[Dict[str, Any]]) -> List[str]
+    """The rails whose sum is the sweep's power_w: the log's power_<RAIL>_w columns (the profile's '#'
+    line names them, so pecc_node can check them against the rails it meters)."""
+    return sorted(name[len('power_'):-len('_w')] for name in (runs[0] if runs else {}) if is_rail_column(name))
 
 
 def _swept_platform_line(runs_path):

@@ -28,7 +28,7 @@ import numpy as np
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError
 from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MAX_SPEED_CAPS, MIN_PLAUSIBLE_F_HZ, PAPER_S_RANGE_MPS
-from pecc_ros1.profile import Profile
+from pecc_ros1.profile import Profile, rails_comment
 
 LOGGER = logging.getLogger(__name__)
 
@@ -142,6 +142,9 @@ def read_training_report(path):
     absent = [t for t in REQUIRED_TARGETS if t not in document['models']]
     if absent:
         raise ModelError('%s: field models lacks %s' % (path, ', '.join(absent)))
+    rails = document.get('rails')
+    if rails is not None and not (isinstance(rails, list) and all(isinstance(name, str) for name in rails)):
+        raise ModelError('%s: field rails: expected a list of rail names, got %r' % (path, rails))
     bad_specs = [t for t, spec in document['model_specs'].items() if not isinstance(spec, str)]
     if bad_specs:
         raise ModelError('%s: field model_specs.%s: expected a module:Class string' % (path, bad_specs[0]))
@@ -285,6 +288,8 @@ def provenance_lines(model_set, f_hz_list, s_list_mps, tool):
         lines.append(str(report['platform']))   # 'platform: nvpmodel mode 0 MAXN; cpus online 0-7 of 8'
     lines.append('grid: %d frequencies %.0f..%.0f Hz x %d speeds %g..%g m/s'
                  % (len(f_hz_list), f_hz_list[0], f_hz_list[-1], len(s_list_mps), s_list_mps[0], s_list_mps[-1]))
+    if report is not None and report.get('rails'):
+        lines.append(rails_comment(report['rails']))   # 'rails: cpu, motors': what power_w sums
     for target in sorted(model_set.models):
         if report is not None:
             lines.append(target_line(target, report['models'][target]))

@@ -62,6 +62,20 @@ class TestStartup(unittest.TestCase):
         self.assertIn('%s:2: f_hz: ' % path, output)
         self.assertIn('it looks like kHz', output)
 
+    def test_profile_rails_that_differ_from_the_metered_rails_are_warned(self):
+        profile = fx.profile()
+        profile.comments.append('rails: cpu, gpu, motors')  # as train_models writes it from the sweep log
+        path = os.path.join(self.tmp, 'rails_profile.csv')
+        profile.write_csv(path)
+        process = fx.start_pecc_node(fx.node_params(self.tmp, profile=path))
+        try:
+            fx.wait_for(lambda: 'pecc_node: rails:' in process.output(), 20.0, 'the rails warning')
+            output = process.output()
+        finally:
+            process.stop()
+        self.assertIn("pecc_node: rails: the profile's power includes motors, which is not metered; battery is "
+                      "metered but not in the profile's power (profile %s vs ~rails)" % path, output)
+
     def test_missing_profile_file(self):
         output = self.refused(fx.node_params(self.tmp, profile=os.path.join(self.tmp, 'nowhere.csv')))
         self.assertIn('nowhere.csv', output)

@@ -42,7 +42,7 @@ from pecc_ros1.ledger_file import set_aside_cut_ledger_line
 from pecc_ros1.msg import PeccStatus
 from pecc_ros1.param_checks import ConfigError, settings_from_config
 from pecc_ros1.policy import Settings
-from pecc_ros1.profile import ProfileError
+from pecc_ros1.profile import ProfileError, profile_rails, rails_mismatch
 from pecc_ros1.ros.robot.config import load_profile, read_config
 from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
@@ -127,6 +127,9 @@ class PeccNode(object):
         # The power mode and cores against the profile's (hardware.platform); in /diagnostics too.
         self.platform_warnings = platform.startup_warnings(self.profile.comments, config.cpufreq_root,
                                                            config.nvpmodel_command, config.frequency_backend)
+        rails_problem = rails_mismatch(profile_rails(self.profile.comments), [rail.name for rail in config.rails])
+        if rails_problem:  # the profile's power and the metered energy would not cover the same rails
+            self.platform_warnings.append('rails: %s (profile %s vs ~rails)' % (rails_problem, self.profile.source))
         for warning in self.platform_warnings:
             rospy.logwarn('pecc_node: %s' % warning)
         self.status_pub = rospy.Publisher('~status', PeccStatus, queue_size=1, latch=True)
