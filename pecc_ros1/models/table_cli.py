@@ -11,6 +11,7 @@ The CSV has train_models' columns and provenance lines, and a last one saying wh
 Exit status 2 on bad input (a model file, a field, an option), with a message naming it.
 """
 import argparse
+import io
 import logging
 import sys
 from typing import Optional, Sequence
@@ -19,7 +20,7 @@ from pecc_ros1.hardware.cpufreq import DEFAULT_ROOT as DEFAULT_CPUFREQ_ROOT
 from pecc_ros1.models import table
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.cli import add_speed_grid_arguments
-from pecc_ros1.profile import ProfileError
+from pecc_ros1.profile import Profile, ProfileError
 
 
 def build_parser():
@@ -52,14 +53,22 @@ def main(argv=None):
                                             cpufreq_root=args.cpufreq_root if args.f_from_cpufreq else None,
                                             s_min_mps=args.s_min, s_max_mps=args.s_max, s_step_mps=args.s_step,
                                             model_spec=args.model_class, tool='models_table',
-                                            f_advice='give --f-hz' if args.f_from_cpufreq else 'give --f-hz or --f-from-cpufreq')
+                                            f_advice=('give --f-hz' if args.f_from_cpufreq
+                                                      else 'give --f-hz or --f-from-cpufreq'))
     except (table.TableError, ModelError, ProfileError) as error:
         sys.stderr.write('models_table: error: %s\n' % error)
         return 2
+    text = profile.to_csv_text()
     try:
-        profile.write_csv(args.out)
+        Profile.from_csv_text(text, source=args.out)  # never write a table the profile reader refuses
+    except ProfileError as error:
+        sys.stderr.write('models_table: error: the table would not load: %s\n' % error)
+        return 2
+    try:
+        with io.open(args.out, 'w', encoding='utf-8') as stream:
+            stream.write(text)
     except (IOError, OSError) as error:
-        sys.stderr.write('models_table: error: %s: cannot write it: %s\n' % (args.out, error))
+        sys.stderr.write('models_table: error: %s: cannot write it: %s\n' % (args.out, error.strerror or error))
         return 2
     sys.stdout.write('models_table: %d frequencies (%.4g..%.4g GHz) x %d speed caps (%g..%g m/s) = %d pairs -> %s\n'
                      % (profile.f_hz.size, profile.f_hz[0] / 1e9, profile.f_hz[-1] / 1e9, profile.s_max_mps.size,
