@@ -215,6 +215,30 @@ def parse_table_f_hz(value, param='~table_f_hz'):
         raise ConfigError(str(error))
 
 
+# The numbers of cfg/PECC.cfg. dynamic_reconfigure clamps each to its limits, but NaN passes every
+# comparison and so every clamp: a non-finite value must be refused here.
+RECONFIGURE_NUMBERS = ('rd_des', 'omega', 'delta', 'budget', 'fixed_f_hz', 'fixed_s_max_mps', 'stale_after_s',
+                       'cal_hysteresis')
+
+
+def check_reconfigure(config):
+    # type: (Mapping) -> None
+    """ValueError naming every number of a PECCConfig that is not finite (NaN, inf), before any is used."""
+    bad = []  # type: List[str]
+    for name in RECONFIGURE_NUMBERS:
+        if name not in config:
+            continue
+        value = config[name]
+        try:
+            finite = not isinstance(value, bool) and math.isfinite(float(value))
+        except (TypeError, ValueError):
+            finite = False
+        if not finite:
+            bad.append('%s %r' % (name, value))
+    if bad:
+        raise ValueError('not a finite number: %s' % ', '.join(bad))
+
+
 def settings_from_config(config, solver='exact', cal_margin=0.0):
     # type: (Mapping, str, float) -> Settings
     """The core's Settings from a PECCConfig (cfg/PECC.cfg names); ValueError for an unknown mode."""

@@ -3,7 +3,7 @@ import pytest
 
 from pecc_ros1.param_checks import (ConfigError, check_bool, check_choice, check_in_range, check_int,
                                     check_non_negative, check_positive, parse_nvpmodel_modes, parse_rails,
-                                    settings_from_config)
+                                    check_reconfigure, settings_from_config)
 
 CONFIG = {'mode': 'pecc_delta', 'rd_des': 0.7, 'omega': 2.0, 'delta': 5.0, 'budget': 100.0, 'fixed_f_hz': 1.5e9,
           'fixed_s_max_mps': 0.8, 'stale_after_s': 1.0, 'cal_hysteresis': 0.05, 'restore_at_task_end': False}
@@ -107,3 +107,21 @@ def test_booleans(value, expected):
 def test_not_booleans(value):
     with pytest.raises(ConfigError, match='~guard_enabled: expected true or false'):
         check_bool(value, '~guard_enabled')
+
+
+def test_a_finite_reconfigure_update_passes():
+    check_reconfigure(CONFIG)
+    check_reconfigure({'mode': 'ee', 'budget': 0})  # only the numbers it has are checked
+
+
+@pytest.mark.parametrize('name', ['rd_des', 'omega', 'delta', 'budget', 'fixed_f_hz', 'fixed_s_max_mps',
+                                  'stale_after_s', 'cal_hysteresis'])
+@pytest.mark.parametrize('value', [float('nan'), float('inf'), float('-inf'), 'nan', None])
+def test_every_number_of_the_cfg_refuses_a_non_finite_value(name, value):
+    with pytest.raises(ValueError, match='not a finite number: %s' % name):
+        check_reconfigure(dict(CONFIG, **{name: value}))
+
+
+def test_every_bad_number_is_named_at_once():
+    with pytest.raises(ValueError, match=r"budget nan, stale_after_s inf"):
+        check_reconfigure(dict(CONFIG, budget=float('nan'), stale_after_s=float('inf')))

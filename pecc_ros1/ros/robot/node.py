@@ -18,6 +18,7 @@ Threads: rospy runs every subscriber, service and timer callback in its own thre
 the controller; actuators work in their own threads, so no callback ever waits on DWA or nvpmodel.
 """
 import collections
+import copy
 import math
 import threading
 import time
@@ -40,7 +41,7 @@ from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
 from pecc_ros1.hardware import platform
 from pecc_ros1.ledger_file import set_aside_cut_ledger_line
 from pecc_ros1.msg import PeccStatus
-from pecc_ros1.param_checks import ConfigError, settings_from_config
+from pecc_ros1.param_checks import ConfigError, check_reconfigure, settings_from_config
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import ProfileError, profile_rails, rails_mismatch
 from pecc_ros1.ros.robot.config import load_profile, read_config
@@ -99,7 +100,7 @@ class PeccNode(object):
         self._shutdown_lock = threading.Lock()
         self._shut_down = False
         self._timers = []  # type: List[rospy.Timer]
-        self._configured = False  # False while the reconfigure server hands over the initial values
+        self._accepted_config = None  # the dynamic_reconfigure configuration in force (None: none yet)
         self.loop_errors = 0
         self.last_loop_error = None  # type: Optional[str]
         self._last_plan = None  # type: Optional[Tuple[float, List[Tuple[float, float]]]]  # (received [s], points)
@@ -138,7 +139,6 @@ class PeccNode(object):
         self.chosen_cap_pub.publish(Float64(math.nan))
         # The server calls _on_reconfigure with the initial values (from the YAML loaded at launch).
         self.reconfigure = Server(PECCConfig, self._on_reconfigure)
-        self._configured = True
         self.pose = PoseSource(config.pose_source, config.global_frame, config.base_frame,
                                config.move_base_ns + '/feedback', config.pose_timeout_s)
         self.diagnostics = PeccDiagnostics(self)
@@ -336,15 +336,18 @@ class PeccNode(object):
 
     # ------------------------------------------------------------------ tunables
     def _on_reconfigure(self, config, level):
+        """Apply a whole update, or none of it: a value that cannot be used (NaN, an unknown mode) refuses
+        the update, and the server keeps and returns the configuration in force. (An inf never gets here:
+        the server clamps it to cfg/PECC.cfg's limit, as any value beyond it.)"""
         with self.lock:
             try:
+                check_reconfigure(config)
                 settings = settings_from_config(config, solver=self.config.solver, cal_margin=self.config.cal_margin)
             except ValueError as error:
-                if not self._configured:  # a bad initial value (the launch YAML): refuse to start
-                    raise ConfigError('~mode: %s' % error)
-                rospy.logerr('dynamic_reconfigure: %s; mode stays %s', error, self.controller.settings.mode)
-                config['mode'] = self.controller.settings.mode
-                return config
+                if self._accepted_config is None:  # a bad initial value (the launch YAML): refuse to start
+                    raise ConfigError('dynamic_reconfigure (the node\'s YAML): %s' % error)
+                rospy.logerr('dynamic_reconfigure: update refused, %s; the configuration in force stays', error)
+                return copy.deepcopy(self._accepted_config)
             leaving_control = settings.mode == 'off' and self.controller.settings.mode != 'off'
             self.controller.update_settings(settings, rospy.get_time())
             self.controller.set_default_budget(float(config['budget']))
@@ -354,6 +357,7 @@ class PeccNode(object):
             if leaving_control:
                 # off touches nothing: what PECC changed goes back to what it found.
                 self._restore_actuators()
+            self._accepted_config = copy.deepcopy(config)
         return config
 
     # ------------------------------------------------------------------ control
