@@ -63,9 +63,10 @@ class TaskController(object):
         self.finished_tasks = 0
 
     # ------------------------------------------------------------------ sensors
-    def on_rail_sample(self, rail, stamp_s, power_w):
-        # type: (str, float, float) -> bool
-        return self.meter.add_sample(rail, stamp_s, power_w)
+    def on_rail_sample(self, rail, stamp_s, power_w, received_s=None):
+        # type: (str, float, float, Optional[float]) -> bool
+        """One rail sample; received_s: the clock when it arrived (see EnergyMeter.add_sample)."""
+        return self.meter.add_sample(rail, stamp_s, power_w, received_s)
 
     def on_plan(self, points_xy):
         # type: (Sequence[Tuple[float, float]]) -> bool

@@ -2,7 +2,12 @@
 
 Each rail's energy is the trapezoid integral of its samples over its own timestamps; the total is the
 sum over rails. Samples that cannot be real (NaN, inf, negative, above max_power_w) are dropped and
-counted, as are samples older than the rail's last one. A rail with no sample for stale_after_s is
+counted, as are samples older than the rail's last one and samples stamped ahead of the owner's clock
+by more than AHEAD_TOLERANCE_S. A clock reset (sim time restarted, a bag played again) is told by the
+owner's clock going back (observe_clock, and every update), never by one sample's stamp: every rail
+then starts a new integration from its next sample. A sample that arrives on the owner's clock (the
+node's path, updated every tick) adds energy over at most stale_after_s of a gap: the stale estimate
+covers longer ones. A rail with no sample for stale_after_s is
 stale: from then until data returns, its power is estimated (the caller supplies the estimate for the
 total, typically the profile's prediction for the chosen pair; the meter gives each stale rail its share
 of it) so the energy keeps growing, the flag is visible, and metering resumes with the next sample.
@@ -20,14 +25,16 @@ LOG = logging.getLogger(__name__)
 
 # A clock that jumps back by more than this is a restart (sim time reset, bag loop), not jitter.
 CLOCK_RESET_S = 1.0
+# A sample stamped further ahead of the owner's clock than this is dropped (a sender's clock gone wrong).
+AHEAD_TOLERANCE_S = 1.0
 
 
 class RailState(object):
     """Integration state of one rail."""
 
     __slots__ = ('name', 'last_stamp_s', 'last_power_w', 'covered_until_s', 'measured_energy_j',
-                 'estimated_energy_j', 'samples', 'dropped_invalid', 'dropped_out_of_order', 'clock_resets',
-                 'stale', 'stale_periods', 'stale_share')
+                 'estimated_energy_j', 'samples', 'dropped_invalid', 'dropped_out_of_order', 'dropped_ahead',
+                 'clock_resets', 'stale', 'stale_periods', 'stale_share')
 
     def __init__(self, name):
         self.name = name
@@ -39,6 +46,7 @@ class RailState(object):
         self.samples = 0
         self.dropped_invalid = 0
         self.dropped_out_of_order = 0
+        self.dropped_ahead = 0
         self.clock_resets = 0
         self.stale = False
         self.stale_periods = 0
@@ -65,15 +73,41 @@ class EnergyMeter(object):
         self.rails = {name: RailState(name) for name in names}  # type: Dict[str, RailState]
         # When metering started (the first update()): a rail with no sample at all is silent since then.
         self.started_s = None  # type: Optional[float]
-        self._last_update_s = None  # type: Optional[float]
+        self._clock_s = None  # type: Optional[float]  # the owner's clock, as last observed
+        self.clock_resets = 0
 
     # ------------------------------------------------------------------ input
-    def add_sample(self, rail, stamp_s, power_w):
-        # type: (str, float, float) -> bool
-        """Account one sample; returns False (and counts it) when it is dropped."""
+    def observe_clock(self, now_s):
+        # type: (float) -> bool
+        """The owner's clock (the ROS clock when a sample arrived, or at a tick); True when it went back
+        by more than CLOCK_RESET_S: a clock reset. Every rail then restarts its integration from its
+        next sample (the energy so far is kept) and counts the reset; silence counts from now_s."""
+        last_s, self._clock_s = self._clock_s, now_s
+        if last_s is None or now_s >= last_s - CLOCK_RESET_S:
+            return False
+        self.clock_resets += 1
+        for state in self.rails.values():
+            state.clock_resets += 1
+            state.last_stamp_s = None
+            state.covered_until_s = None
+            state.stale = False
+        self.started_s = now_s
+        LOG.warning('clock reset: the clock went back from %.3f s to %.3f s; every rail starts a new integration',
+                    last_s, now_s)
+        return True
+
+    def add_sample(self, rail, stamp_s, power_w, received_s=None):
+        # type: (str, float, float, Optional[float]) -> bool
+        """Account one sample; returns False (and counts it) when it is dropped. received_s: the owner's
+        clock when it arrived (observed for resets; a stamp further ahead of it is dropped)."""
         state = self.rails[rail]
+        if received_s is not None:
+            self.observe_clock(received_s)
         if not (math.isfinite(power_w) and 0.0 <= power_w <= self.max_power_w) or not math.isfinite(stamp_s):
             state.dropped_invalid += 1
+            return False
+        if received_s is not None and stamp_s > received_s + AHEAD_TOLERANCE_S:
+            state.dropped_ahead += 1
             return False
         if state.last_stamp_s is not None and stamp_s == state.last_stamp_s:
             # Two samples on one stamp (stamped on arrival within one clock tick): no time passed, so
@@ -82,19 +116,15 @@ class EnergyMeter(object):
             state.samples += 1
             return True
         if state.last_stamp_s is not None and stamp_s < state.last_stamp_s:
-            if stamp_s < state.last_stamp_s - CLOCK_RESET_S:
-                # The clock restarted: begin a new integration from this sample, keep the energy so far.
-                state.clock_resets += 1
-                state.last_stamp_s = None
-            else:
-                state.dropped_out_of_order += 1
-                return False
+            state.dropped_out_of_order += 1  # one stamp behind is not a clock reset: observe_clock tells those
+            return False
+        capped = received_s is not None
         if state.last_stamp_s is not None:
-            self._integrate(state, stamp_s, power_w)
+            self._integrate(state, stamp_s, power_w, capped)
         elif state.stale and state.covered_until_s is not None:
             # The first sample of a rail estimated since metering started: as after any stale period, the
             # part estimated stays estimated and the rest of the gap is taken at this sample's power.
-            state.measured_energy_j += power_w * max(0.0, stamp_s - state.covered_until_s)
+            state.measured_energy_j += power_w * self._uncovered_s(state.covered_until_s, stamp_s, capped)
         state.last_stamp_s = stamp_s
         state.last_power_w = power_w
         state.covered_until_s = stamp_s
@@ -104,14 +134,21 @@ class EnergyMeter(object):
             LOG.info('rail %s: data is back, metering resumes', rail)
         return True
 
-    def _integrate(self, state, stamp_s, power_w):
+    def _integrate(self, state, stamp_s, power_w, capped):
         start_s = max(state.last_stamp_s, state.covered_until_s)
         if stamp_s - state.last_stamp_s <= self.stale_after_s:
             state.measured_energy_j += 0.5 * (state.last_power_w + power_w) * (stamp_s - start_s)
         else:
             # After a stale period, the part already estimated stays estimated; the rest of the gap
             # is taken at the new sample's power (the best measured value we have for it).
-            state.measured_energy_j += power_w * max(0.0, stamp_s - start_s)
+            state.measured_energy_j += power_w * self._uncovered_s(start_s, stamp_s, capped)
+
+    def _uncovered_s(self, start_s, stamp_s, capped):
+        # type: (float, float, bool) -> float
+        """The part of a gap one sample accounts for; capped (a sample on the owner's clock, whose
+        updates estimate a silent rail): at most stale_after_s, the rest is the stale estimate's."""
+        gap_s = max(0.0, stamp_s - start_s)
+        return min(gap_s, self.stale_after_s) if capped else gap_s
 
     def update(self, now_s, estimated_total_power_w=None):
         # type: (float, Optional[float]) -> List[str]
@@ -151,16 +188,10 @@ class EnergyMeter(object):
 
     def _note_update_time(self, now_s):
         # type: (float) -> None
-        """Metering starts at the first update; a clock that jumps back restarts it for the rails never
-        heard from (their silence is counted on the new clock)."""
-        if self.started_s is None or now_s < self._last_update_s - CLOCK_RESET_S:
-            if self.started_s is not None:
-                for state in self.rails.values():
-                    if state.last_stamp_s is None:
-                        state.stale = False
-                        state.covered_until_s = None
+        """Metering starts at the first update; a clock that jumps back is a reset (observe_clock)."""
+        self.observe_clock(now_s)
+        if self.started_s is None:
             self.started_s = now_s
-        self._last_update_s = now_s
 
     def _silence_limit_s(self, state):
         # type: (RailState) -> float
@@ -238,10 +269,11 @@ class EnergyMeter(object):
 
     def counters(self):
         # type: () -> Dict[str, Dict[str, int]]
-        """Per rail: samples accepted, dropped invalid, dropped out of order, clock resets, stale periods."""
+        """Per rail: samples accepted, dropped invalid, dropped out of order, dropped ahead of the clock,
+        clock resets, stale periods."""
         return {name: {'samples': s.samples, 'dropped_invalid': s.dropped_invalid,
-                       'dropped_out_of_order': s.dropped_out_of_order, 'clock_resets': s.clock_resets,
-                       'stale_periods': s.stale_periods}
+                       'dropped_out_of_order': s.dropped_out_of_order, 'dropped_ahead': s.dropped_ahead,
+                       'clock_resets': s.clock_resets, 'stale_periods': s.stale_periods}
                 for name, s in self.rails.items()}
 
 

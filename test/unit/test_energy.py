@@ -57,7 +57,9 @@ def test_out_of_order_samples_are_dropped_and_a_clock_restart_is_survived():
     meter.add_sample('a', 11.0, 10.0)
     assert not meter.add_sample('a', 10.9, 10.0)
     assert meter.counters()['a']['dropped_out_of_order'] == 1
-    assert meter.add_sample('a', 0.0, 10.0)  # the clock restarted (bag loop, sim reset)
+    assert meter.observe_clock(11.0) is False
+    assert meter.observe_clock(0.0) is True  # the owner's clock restarted (bag loop, sim reset)
+    assert meter.add_sample('a', 0.0, 10.0)
     meter.add_sample('a', 1.0, 10.0)
     assert meter.energy_j == pytest.approx(20.0)
     assert meter.counters()['a']['clock_resets'] == 1

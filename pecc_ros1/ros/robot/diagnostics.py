@@ -65,6 +65,7 @@ class PeccDiagnostics(object):
             meter = node.controller.meter
             stale, never = meter.stale_rails(), meter.never_seen_rails()
             counters = meter.counters()
+            clock_resets = meter.clock_resets
             powers = {name: state.last_power_w for name, state in meter.rails.items()}
             total_w = node.controller.status(rospy.get_time())['power_w']
         if stale:
@@ -76,12 +77,14 @@ class PeccDiagnostics(object):
         else:
             stat.summary(OK, '%d rail(s) fresh, %.2f W' % (len(powers), total_w))
         stat.add('total power [W]', '%.3f' % total_w)
+        stat.add('clock resets', clock_resets)
         for name in sorted(counters):
             counts = counters[name]
             stat.add('%s power [W]' % name, '%.3f' % powers[name])
             stat.add('%s samples' % name, counts['samples'])
             stat.add('%s dropped invalid' % name, counts['dropped_invalid'])
             stat.add('%s dropped out of order' % name, counts['dropped_out_of_order'])
+            stat.add('%s dropped ahead of the clock' % name, counts['dropped_ahead'])
             stat.add('%s stale periods' % name, counts['stale_periods'])
         return stat
 

@@ -206,10 +206,11 @@ class PeccNode(object):
                 stamp_s, power_w = None, float('nan')
             if stamp_s is None:
                 stamp_s = received_s
-            if not self.controller.on_rail_sample(name, stamp_s, power_w):
-                rospy.logwarn_throttle(LOG_THROTTLE_S, 'rail %s: sample %r W at %.3f s dropped (not a finite power '
-                                       'in [0, %g] W, or older than the last one); see /diagnostics for the counts'
-                                       % (name, power_w, stamp_s, self.config.max_power_w))
+            if not self.controller.on_rail_sample(name, stamp_s, power_w, received_s):
+                rospy.logwarn_throttle(LOG_THROTTLE_S, 'rail %s: sample %r W stamped %.3f s (received %.3f s) dropped '
+                                       '(not a finite power in [0, %g] W, stamped before the rail\'s last sample, or '
+                                       'ahead of the clock); see /diagnostics for the counts'
+                                       % (name, power_w, stamp_s, received_s, self.config.max_power_w))
 
     def _on_plan(self, msg):
         key = _plan_key(msg)
