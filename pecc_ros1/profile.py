@@ -21,7 +21,7 @@ import io
 import math
 import os
 import re
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -55,7 +55,7 @@ class Profile(object):
     """
 
     def __init__(self, f_hz, s_max_mps, power_w, rd_m, extra=None, source='<memory>', comments=None):
-        # type: (Sequence[float], Sequence[float], np.ndarray, np.ndarray, Optional[Dict[str, np.ndarray]], str, Optional[List[str]]) -> None
+        # type: (Union[Sequence[float], np.ndarray], Union[Sequence[float], np.ndarray], np.ndarray, np.ndarray, Optional[Dict[str, np.ndarray]], str, Optional[List[str]]) -> None
         self.f_hz = np.asarray(f_hz, dtype=float)
         self.s_max_mps = np.asarray(s_max_mps, dtype=float)
         self.power_w = np.asarray(power_w, dtype=float)
