@@ -33,6 +33,8 @@ from typing import List, Optional
 
 import numpy as np
 
+from pecc_ros1.profile import Profile
+
 MIN_DISTANCE_M = 5.0
 RATIO_LIMITS = (0.5, 3.0)
 
@@ -73,7 +75,8 @@ class PerMetreCalibration(object):
         raw_j_per_m None (no pair applied yet) counts the metres without a prediction: they are left out
         of both sides of the ratio by moving the reference forward.
         """
-        if not self.started:
+        start_energy_j = self._start_energy_j
+        if start_energy_j is None:
             self.start(energy_j, travelled_m)
             return self.ratio
         driven_m = max(0.0, travelled_m - self._last_m)
@@ -83,13 +86,13 @@ class PerMetreCalibration(object):
         self._predicted_j += raw_j_per_m * driven_m
         if travelled_m - self._start_m >= self.min_distance_m and self._predicted_j > 0.0:
             low, high = self.ratio_limits
-            measured_j = energy_j - self._start_energy_j
+            measured_j = energy_j - start_energy_j
             self.ratio = min(high, max(low, measured_j / self._predicted_j))
         return self.ratio
 
 
 def profile_time_per_m(profile):
-    # type: (object) -> np.ndarray
+    # type: (Profile) -> np.ndarray
     """The profile's time per metre of every pair [s/m]: 1 / avg_speed_mps, else 1 / s_max."""
     speed = profile.extra.get(AVG_SPEED_COLUMN)
     cap = profile.pair_s_max_mps

@@ -280,9 +280,11 @@ class TaskController(object):
 
     def _decision_entry(self, decision, state, redecision):
         # type: (Decision, ControlState, bool) -> Dict
+        task = self.task
+        assert task is not None, 'a decision outside a task'
         entry = decision.as_dict()
         entry.update({
-            't_s': state.now_s - self.task.start_s,
+            't_s': state.now_s - task.start_s,
             'energy_consumed_j': state.energy_consumed_j,
             'remaining_distance_m': state.remaining_distance_m,
             'travelled_m': state.travelled_m,
@@ -293,6 +295,7 @@ class TaskController(object):
     def _task_record(self, now_s, outcome):
         # type: (float, str) -> Dict
         task = self.task
+        assert task is not None, 'a record of no task'
         energy_j = self.energy_consumed_j()
         return {
             'task_id': task.task_id,

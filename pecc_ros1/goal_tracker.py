@@ -79,8 +79,10 @@ class GoalTracker(object):
 
     def _end_active(self, outcome):
         # type: (str) -> TaskEvent
-        event = TaskEvent(END, self.active_goal_id, outcome)
-        self._mark_finished(self.active_goal_id)
+        goal_id = self.active_goal_id
+        assert goal_id is not None, 'no active goal to end'
+        event = TaskEvent(END, goal_id, outcome)
+        self._mark_finished(goal_id)
         self.active_goal_id = None
         self._active_stamp_s = None
         return event

@@ -88,18 +88,20 @@ class PlanTracker(object):
     def _project(self, x_m, y_m, window):
         # type: (float, float, Tuple[float, float]) -> Tuple[float, float]
         """Arc length of the nearest plan point whose arc length lies in window, and the distance to it."""
+        points, cumulative_m = self._points, self._cumulative_m
+        assert points is not None and cumulative_m is not None, 'projecting onto no plan'
         low_m = max(0.0, window[0])
         high_m = min(self.plan_length_m, window[1])
-        starts_m = self._cumulative_m[:-1]
-        ends_m = self._cumulative_m[1:]
+        starts_m = cumulative_m[:-1]
+        ends_m = cumulative_m[1:]
         # Segments overlapping the window; a segment is cut to the part inside it.
         keep = np.flatnonzero((ends_m >= low_m) & (starts_m <= high_m))
         if keep.size == 0:
             keep = np.array([len(starts_m) - 1])
         seg_start_m = starts_m[keep]
         seg_len_m = ends_m[keep] - seg_start_m
-        a = self._points[keep]
-        seg = self._points[keep + 1] - a
+        a = points[keep]
+        seg = points[keep + 1] - a
         rel = np.array([x_m, y_m]) - a
         # Segments shorter than MIN_SEGMENT_M are points: projecting on them would divide by ~0.
         real = seg_len_m > MIN_SEGMENT_M

@@ -10,7 +10,7 @@ alone. Restoring is still attempted at shutdown, since a write may have half-suc
 """
 import logging
 import threading
-from typing import Dict, Optional
+from typing import Any, Dict, Optional
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError, CpuFreqPermissionError
 from pecc_ros1.hardware.nvpmodel import NvpModel, NvpModelCpuFreq, NvpModelError
@@ -58,13 +58,13 @@ def _advice(error):
 
 class FrequencyActuator(object):
     def __init__(self, backend, kind, unavailable_reason=None):
-        # type: (object, str, Optional[str]) -> None
+        # type: (Any, str, Optional[str]) -> None
         """backend: a CpuFreq or NvpModel (None for kind 'none' or when it could not be built:
         unavailable_reason then says why, and the actuator reports a failure)."""
         self.backend = backend
         self.kind = kind
         self._lock = threading.Lock()
-        self._snapshot = None  # type: object
+        self._snapshot = None  # type: Any  # the backend's own snapshot type
         self.disabled_reason = unavailable_reason  # type: Optional[str]
         self.requested_f_hz = None  # type: Optional[float]
         self.applied_f_hz = None  # type: Optional[float]
@@ -102,10 +102,11 @@ class FrequencyActuator(object):
 
     def request(self, f_hz):
         # type: (float) -> None
-        if not self.enabled:
+        worker = self._worker
+        if worker is None or not self.enabled:
             return
         self.requested_f_hz = float(f_hz)
-        self._worker.post((_SET, float(f_hz)))
+        worker.post((_SET, float(f_hz)))
 
     def request_restore(self):
         # type: () -> None

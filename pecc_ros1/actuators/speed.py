@@ -28,7 +28,7 @@ gives it pecc_ros1.ros.robot.dwa_client.DynamicReconfigureSpeedClient.
 import logging
 import math
 import threading
-from typing import Callable, Dict, Optional, Tuple
+from typing import Any, Callable, Dict, Optional, Tuple
 
 LOG = logging.getLogger(__name__)
 
@@ -84,7 +84,8 @@ class SpeedActuator(object):
         self._kick = False
         self._stopping = False
         self._writing = False
-        self._client = None  # type: object
+        # A DynamicReconfigureSpeedClient (pecc_ros1.ros.robot.dwa_client) or a test's fake: update, alive, close.
+        self._client = None  # type: Any
         self._server = {}  # type: Dict[str, float]  # the server's speed values, as last seen
         self._expected = None  # type: Optional[Dict[str, float]]  # the maxima this actuator set
         self._override_seen = None  # type: Optional[Tuple]
@@ -286,21 +287,24 @@ class SpeedActuator(object):
         """(kind, the values the server should hold, the cap in them) for the target under the limit;
         None when there is nothing to write."""
         kind, cap_mps = self._target if self._target is not None else (None, None)
+        originals = self.originals
+        assert originals is not None, 'a plan before the server was found'
         limit_mps = self.limit_mps
         if limit_mps is not None:
-            if kind == _CAP:
+            if kind == _CAP and cap_mps is not None:
                 cap_mps = min(cap_mps, limit_mps)
-            elif limit_mps < self._found_cap_locked() - TOLERANCE_MPS:
+            elif limit_mps < self._found_cap(originals) - TOLERANCE_MPS:
                 kind, cap_mps = _CAP, limit_mps  # no cap of PECC's own: the limit under what DWA had
-        if kind == _CAP:
-            return kind, cap_values(cap_mps, self.originals), cap_mps
+        if kind == _CAP and cap_mps is not None:
+            return kind, cap_values(cap_mps, originals), cap_mps
         if kind == _RESTORE:
-            return kind, dict(self.originals), None
+            return kind, dict(originals), None
         return None
 
-    def _found_cap_locked(self):
-        # type: () -> float
-        return min(self.originals[key] for key in CAP_KEYS if key in self.originals)
+    @staticmethod
+    def _found_cap(originals):
+        # type: (Dict[str, float]) -> float
+        return min(originals[key] for key in CAP_KEYS if key in originals)
 
     def _apply(self):
         # type: () -> bool
