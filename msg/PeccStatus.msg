@@ -21,3 +21,5 @@ bool sensor_stale         # at least one rail is stale; its power is estimated f
 bool actuator_error       # a speed or frequency write failed
 bool rd_guard_active      # the RD guard's speed limit is in force: the DWA cap is min(s_max_mps, speed_limit_mps)
 float64 speed_limit_mps   # the RD guard's latest speed limit [m/s]; +inf when released (or none received)
+bool battery_insufficient   # the task needs more than the battery has left above its reserve (~battery_topic)
+float64 battery_available_j # what the battery has left above its reserve [J]; NaN without a usable reading

@@ -11,6 +11,7 @@ from typing import List, Optional
 import rospkg
 import rospy
 
+from pecc_ros1.battery import BUDGET_SOURCES
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.table import TableError, profile_from_models
 from pecc_ros1.param_checks import (CPUFREQ_METHODS, FREQUENCY_BACKENDS, POSE_SOURCES, SOLVERS, TABLE_SPEED_PARAMS,
@@ -57,11 +58,19 @@ class PeccConfig(object):
         self.solver = 'exact'
         self.s_max_ceiling_mps = 0.0
         self.speed_limit_topic = '/latency_monitor/speed_cap_mps'
+        self.plan_goal_tolerance_m = 1.0  # a plan is the task's when it ends this near the goal
         self.cal_margin = 0.0
         # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
         self.make_plan_service = '/move_base/make_plan'
         self.make_plan_timeout_s = 2.0
         self.estimate_goal_tolerance_m = 0.5
+        # Budgets from the battery (ros.robot.battery_source).
+        self.battery_topic = ''
+        self.budget_source = 'tunable'
+        self.battery_reserve_wh = 0.0
+        self.battery_reserve_fraction = 0.0
+        self.tasks_per_charge = 1.0
+        self.battery_timeout_s = 30.0
 
 
 def read_config():
@@ -101,6 +110,7 @@ def _read_topics_and_frames(config):
     config.pose_source = params.get('pose_source', 'auto', check_choice, choices=POSE_SOURCES)
     config.pose_timeout_s = params.get('pose_timeout_s', DEFAULT_POSE_TIMEOUT_S, check_positive)
     config.speed_limit_topic = params.get('speed_limit_topic', config.speed_limit_topic, check_text)
+    config.plan_goal_tolerance_m = params.get('plan_goal_tolerance_m', 1.0, check_positive)
 
 
 def _read_actuator_parameters(config):
@@ -133,10 +143,20 @@ def _read_loop_parameters(config):
 
 def _read_fleet_parameters(config):
     # type: (PeccConfig) -> None
-    """~estimate's parameters (docs/fleet.md)."""
+    """~estimate's and the battery's parameters (docs/fleet.md)."""
     config.make_plan_service = params.get('make_plan_service', config.move_base_ns + '/make_plan', check_text)
     config.make_plan_timeout_s = params.get('make_plan_timeout_s', 2.0, check_positive)
     config.estimate_goal_tolerance_m = params.get('estimate_goal_tolerance_m', 0.5, check_positive)
+    config.battery_topic = params.get('battery_topic', '', check_text)
+    config.budget_source = params.get('budget_source', 'tunable', check_choice, choices=BUDGET_SOURCES)
+    if config.budget_source == 'battery' and not config.battery_topic:
+        raise ConfigError('~budget_source battery needs ~battery_topic (a sensor_msgs/BatteryState topic)')
+    config.battery_reserve_wh = params.get('battery_reserve_wh', 0.0, check_non_negative)
+    config.battery_reserve_fraction = params.get('battery_reserve_fraction', 0.0, check_in_range, low=0.0, high=1.0,
+                                                 high_open=True, meaning='a fraction of the full pack')
+    config.tasks_per_charge = params.get('tasks_per_charge', 1.0, check_in_range, low=1.0, high=1e6,
+                                         meaning='tasks sharing what the battery holds')
+    config.battery_timeout_s = params.get('battery_timeout_s', 30.0, check_positive)
 
 
 def load_profile(config):

@@ -44,6 +44,7 @@ from pecc_ros1.msg import PeccStatus
 from pecc_ros1.param_checks import ConfigError, check_reconfigure, settings_from_config
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import ProfileError, profile_rails, rails_mismatch
+from pecc_ros1.ros.robot.battery_source import BatterySource
 from pecc_ros1.ros.robot.config import load_profile, read_config
 from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
@@ -120,6 +121,7 @@ class PeccNode(object):
         self.controller = TaskController(self.profile, Settings(), [rail.name for rail in config.rails],
                                          ledger_path=config.ledger_path or None, max_power_w=config.max_power_w,
                                          first_sample_grace_s=config.rail_first_sample_grace_s)
+        self.battery = BatterySource(self, config)
         self.restore_at_task_end = False
         self.tracker = GoalTracker()
         self.speed = SpeedActuator(config.speed_server, DynamicReconfigureSpeedClient,
@@ -142,9 +144,11 @@ class PeccNode(object):
         self.pose = PoseSource(config.pose_source, config.global_frame, config.base_frame,
                                config.move_base_ns + '/feedback', config.pose_timeout_s)
         self.diagnostics = PeccDiagnostics(self)
+        self.diagnostics.updater.add('Battery', self.battery.diagnose)
         self._subscribe()
         self.estimate = EstimateService(self, config.make_plan_service, config.make_plan_timeout_s,
-                                        config.estimate_goal_tolerance_m, config.move_base_ns + '/current_goal')
+                                        config.estimate_goal_tolerance_m, config.move_base_ns + '/current_goal',
+                                        battery_budget=self.battery)
         rospy.loginfo('pecc_node: profile %s (%d pairs), rails %s, speed via %s, frequency via %s, mode %s',
                       self.profile.source, self.profile.pair_count, ', '.join(r.name for r in config.rails),
                       config.speed_server, config.frequency_backend, self.controller.settings.mode)
@@ -293,7 +297,7 @@ class PeccNode(object):
         now_s = rospy.get_time()
         for event in events:
             if event.kind == START:
-                self.controller.start_task(event.goal_id, now_s)
+                self.controller.start_task(event.goal_id, now_s, self.battery.task_budget_j(now_s))
                 self._adopt_early_plan(event)
             elif event.kind == END:
                 self.controller.end_task(now_s, event.outcome)
@@ -424,6 +428,7 @@ class PeccNode(object):
             limit_mps = self.speed_limit_mps
             status['rd_guard_active'] = limit_mps is not None and status['mode'] != 'off'
             status['speed_limit_mps'] = math.inf if limit_mps is None else limit_mps
+            status.update(self.battery.status_fields(rospy.get_time()))
         msg = PeccStatus()
         msg.header.stamp = rospy.Time.now()
         for name, slot_type in zip(msg.__slots__, msg._slot_types):

@@ -21,6 +21,7 @@ ROS API (the README's "sim_agr" section has the same with every default)
                  planning cycle); /cmd_vel (geometry_msgs/Twist, at the cycle's command time);
                  /ina_publisher/<rail> and /ina_publisher/total (std_msgs/Float64, W);
                  ~true_energy_j (std_msgs/Float64, J, the task's ground truth);
+                 /battery_state (sensor_msgs/BatteryState, ~battery_topic: ros.sim.sim_battery);
                  ~last_task (std_msgs/String, latched: the finished task's summary as JSON)
   Services       /move_base/DWAPlannerROS/set_parameters (dynamic_reconfigure, DWA's names and limits);
                  /move_base/make_plan (nav_msgs/GetPlan, ~make_plan_service; refused during a task, as
@@ -54,6 +55,7 @@ from pecc_ros1.param_checks import (ConfigError, check_choice, check_int, check_
 from pecc_ros1.ros import params
 from pecc_ros1.ros.sim.dwa_standin import DwaStandin
 from pecc_ros1.ros.sim.make_plan import SimMakePlan
+from pecc_ros1.ros.sim.sim_battery import SimBattery
 from pecc_ros1.ros.robot.ina_publisher import topic_name_for
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.sim import compute
@@ -191,6 +193,7 @@ class SimAgrNode(object):
         self.server.start()
         make_plan_service = params.get('make_plan_service', '/%s/make_plan' % self.action_name.strip('/'), check_text)
         self.make_plan = SimMakePlan(self, make_plan_service, self.path_message)
+        self.battery = SimBattery(self.session)
         rospy.Subscriber(self.simple_goal_topic, PoseStamped, self._on_simple_goal, queue_size=2)
         self._scan_angles = beam_angles_rad(SCAN_BEAMS)
         self._schedules = dict((name, _Schedule(rate)) for name, rate in (
@@ -432,6 +435,7 @@ class SimAgrNode(object):
             self._publish_feedback(stamp)
         if self._schedules['cpufreq'].due(now_s):
             self._poll_cpufreq()
+        self.battery.maybe_publish(now_s, stamp)
         if events.finished is not None:
             self._finish(events.finished)
 
