@@ -13,16 +13,18 @@ import json
 import os
 import stat
 import sys
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from pecc_ros1.hardware.cpufreq import cpu_root_of
 from pecc_ros1.pair_grid import XAVIER_CARMEL_FREQUENCIES_KHZ
 
-XAVIER_POLICY_CPUS = {0: (0, 1), 2: (2, 3), 4: (4, 5), 6: (6, 7)}
+XAVIER_POLICY_CPUS = {0: (0, 1), 2: (2, 3), 4: (4, 5), 6: (6, 7)}  # type: Dict[int, Sequence[int]]
 XAVIER_GOVERNORS = ('interactive', 'conservative', 'ondemand', 'userspace', 'powersave', 'performance',
                     'schedutil')
 
 # The AGX Xavier's two INA3221 (0x40: GPU, CPU, SOC; 0x41: CV, VDDRQ, SYS5V); powers are plausible, not measured.
+# Rails and their power [W], in channel order: a dict or (name, W) pairs.
+RailsW = Union[Dict[str, float], Sequence[Tuple[str, float]]]
 XAVIER_RAILS_W = (('GPU', 0.6), ('CPU', 2.4), ('SOC', 1.9), ('CV', 0.3), ('VDDRQ', 0.7), ('SYS5V', 2.1))
 XAVIER_INA3221_DEVICES = ('1-0040', '1-0041')
 
@@ -334,13 +336,13 @@ def _group_rails(rails_w, devices):
 
 
 def _as_items(rails_w):
-    # type: (object) -> List[Tuple[str, float]]
+    # type: (RailsW) -> List[Tuple[str, float]]
     return list(rails_w.items()) if isinstance(rails_w, dict) else list(rails_w)
 
 
 def make_ina3221_iio_tree(sysfs_root, rails_w=XAVIER_RAILS_W, voltage_v=5.0, devices=XAVIER_INA3221_DEVICES,
                           with_power_files=True):
-    # type: (str, object, float, Sequence[str], bool) -> str
+    # type: (str, RailsW, float, Sequence[str], bool) -> str
     """JetPack 4 ina3221x iio tree: <driver>/<dev>/iio:deviceK/{rail_name_N, in_*N_input}; returns <driver>.
 
     rails_w (name -> W, in order; a dict or (name, W) pairs) fill three channels per device.
@@ -412,7 +414,7 @@ HWMON_SUM_LABEL = 'sum of shunt voltages'
 
 
 def make_ina3221_hwmon_tree(sysfs_root, rails_w=XAVIER_RAILS_W, voltage_v=5.0, devices=XAVIER_INA3221_DEVICES):
-    # type: (str, object, float, Sequence[str]) -> str
+    # type: (str, RailsW, float, Sequence[str]) -> str
     """JetPack 5/6 mainline ina3221 tree: <driver>/<dev>/hwmon/hwmonK/{inN_label, inN_input, currN_input}.
 
     Laid out as Documentation/hwmon/ina3221.rst lists it: channels 1..3 (inN_label, inN_enable, inN_input

@@ -50,7 +50,9 @@ class DwaStandin(object):
         # type: () -> float
         """The speed DWA lets a differential-drive robot reach: min(max_vel_x, max_vel_trans)."""
         with self._lock:
-            return min(self.config['max_vel_x'], self.config['max_vel_trans'])
+            config = self.config
+        assert config is not None, 'the server calls back with its first configuration as it starts'
+        return min(config['max_vel_x'], config['max_vel_trans'])
 
 
 def main():

@@ -28,7 +28,7 @@ def launch_arguments(launch_path):
     # type: (str) -> List[LaunchArgument]
     """The arguments a caller may set on launch_path: its top-level <arg>s without a fixed value."""
     root = ElementTree.parse(launch_path).getroot()
-    return [(element.get('name'), element.get('default'), ' '.join((element.get('doc') or '').split()))
+    return [(element.get('name', ''), element.get('default'), ' '.join((element.get('doc') or '').split()))
             for element in root.findall('arg') if element.get('value') is None]
 
 

@@ -30,9 +30,13 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import TYPE_CHECKING, Callable, Dict, List, Optional
 
 from pecc_ros1.ros.tools.processes import free_port, master_is_up, stop_process
+
+if TYPE_CHECKING:  # imported where used, once a master is up
+    import actionlib
+    import rosgraph
 
 MAX_BAG_BYTES = 3 * 1024 * 1024
 LEAD_IN_S = 3.0  # sim seconds recorded before the first goal, once every topic reaches the recorder
@@ -117,7 +121,7 @@ def _wait(predicate, timeout_s, what):
 
 
 def _recorder_missing(master, recorder='/record'):
-    # type: (object, str) -> List[str]
+    # type: (rosgraph.Master, str) -> List[str]
     """The recorded topics some publisher of which does not yet send to the recorder (all of them until
     it is up). Asked of each publisher (its getBusInfo): a publisher lists a subscriber only once their
     handshake is done, and sends to it from then on; the recorder's own view ("connected") turns true
@@ -177,7 +181,7 @@ def _make_action_client():
 
 
 def _drive(client, scenario, say):
-    # type: (object, Scenario, object) -> List[Dict]
+    # type: (actionlib.ActionClient, Scenario, Callable[[str], None]) -> List[Dict]
     """The scenario's goals through move_base's action client; returns what happened to each."""
     import rospy
     from actionlib import CommState
@@ -332,7 +336,7 @@ def keep_bag(partial, bag_path, scenario):
 
 
 def record(scenario, out_dir, speedup=4.0, say=print):
-    # type: (Scenario, str, float, object) -> str
+    # type: (Scenario, str, float, Callable[[str], None]) -> str
     """Record scenario into out_dir/<name>.bag; returns its path."""
     work_dir = tempfile.mkdtemp(prefix='pecc_record_%s_' % scenario.name)
     port = free_port()

@@ -223,11 +223,16 @@ class RosTaskDriver(object):
         return ros_row(setup, sim_task, ledger, outcome)
 
 
+def _log_to_stderr(text):
+    # type: (str) -> None
+    sys.stderr.write(text + '\n')
+
+
 def run_setups_through_ros(setups, profile_path, speedup=DEFAULT_SPEEDUP, delta_s=10.0, omega=1.0,
                            work_dir=None, log=None):
     # type: (Sequence[Dict], str, float, float, float, Optional[str], LogFunction) -> List[Dict]
     """Each setup (SETUP_FIELDS) driven through one sim_agr + pecc_node graph; its ROS row (ros_row)."""
-    log = log or (lambda text: sys.stderr.write(text + '\n'))
+    log = log or _log_to_stderr
     graph = RosGraph(profile_path, speedup, work_dir).start()
     rows = []
     try:
