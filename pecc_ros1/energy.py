@@ -199,7 +199,10 @@ class EnergyMeter(object):
 
     def _silent_since_s(self, state):
         # type: (RailState) -> float
-        return state.last_stamp_s if state.last_stamp_s is not None else self.started_s
+        if state.last_stamp_s is not None:
+            return state.last_stamp_s
+        assert self.started_s is not None, 'metering starts at the first update'
+        return self.started_s
 
     def _share_of_total(self, state):
         # type: (RailState) -> float

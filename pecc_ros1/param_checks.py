@@ -2,11 +2,11 @@
 
 ROS-free (no rospy import): the node reads the raw values from the parameter server and hands them here,
 so a bad value is refused at start with a message naming the parameter, and the rules are unit-tested
-without a master.
+without a master. A raw value is typed Any: it may be anything the parameter server holds.
 """
 import math
 from collections.abc import Mapping as MappingType
-from typing import Dict, List, Mapping, Optional, Sequence
+from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 from pecc_ros1.hardware import rail_sets
 from pecc_ros1.models import table
@@ -47,7 +47,7 @@ class RailSpec(object):
 
 
 def parse_rail_type(value, where):
-    # type: (object, str) -> str
+    # type: (Any, str) -> str
     key = str(value).strip().lower()
     if key not in _RAIL_TYPE_ALIASES:
         raise ConfigError('%s: type %r is not one of %s (std_msgs/Float32 and Float64 in W, '
@@ -56,7 +56,7 @@ def parse_rail_type(value, where):
 
 
 def parse_rails(value, param='~rails'):
-    # type: (object, str) -> List[RailSpec]
+    # type: (Any, str) -> List[RailSpec]
     """~rails: a non-empty list of {name, topic, type}; names unique; topic defaults to the name."""
     if not isinstance(value, (list, tuple)) or not value:
         raise ConfigError('%s: expected a non-empty list of {name, topic, type}, got %r' % (param, value))
@@ -91,7 +91,7 @@ def parse_rails(value, param='~rails'):
 
 
 def check_choice(value, choices, param):
-    # type: (object, Sequence[str], str) -> str
+    # type: (Any, Sequence[str], str) -> str
     text = str(value)
     if text not in choices:
         raise ConfigError('%s: %r is not one of %s' % (param, value, ', '.join(choices)))
@@ -99,7 +99,7 @@ def check_choice(value, choices, param):
 
 
 def check_positive(value, param):
-    # type: (object, str) -> float
+    # type: (Any, str) -> float
     try:
         number = float(value)
     except (TypeError, ValueError):
@@ -110,7 +110,7 @@ def check_positive(value, param):
 
 
 def check_non_negative(value, param):
-    # type: (object, str) -> float
+    # type: (Any, str) -> float
     if isinstance(value, bool):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     try:
@@ -123,7 +123,7 @@ def check_non_negative(value, param):
 
 
 def check_int(value, param, minimum=None):
-    # type: (object, str, Optional[int]) -> int
+    # type: (Any, str, Optional[int]) -> int
     """An integer (an int, an integral float or a string of one), at least minimum when given."""
     if isinstance(value, bool):
         raise ConfigError('%s: expected an integer, got %r' % (param, value))
@@ -141,7 +141,7 @@ def check_int(value, param, minimum=None):
 
 
 def check_in_range(value, param, low, high, low_open=False, high_open=False, meaning=''):
-    # type: (object, str, float, float, bool, bool, str) -> float
+    # type: (Any, str, float, float, bool, bool, str) -> float
     """A finite number in [low, high] ((low, ...] with low_open, [..., high) with high_open); meaning,
     when given, says in the refusal what the number is."""
     if isinstance(value, bool):
@@ -159,7 +159,7 @@ def check_in_range(value, param, low, high, low_open=False, high_open=False, mea
 
 
 def check_bool(value, param):
-    # type: (object, str) -> bool
+    # type: (Any, str) -> bool
     """A boolean: true/false (YAML's, or the strings 'true'/'false' a command line gives), or 0/1."""
     if isinstance(value, bool):
         return value
@@ -172,13 +172,13 @@ def check_bool(value, param):
 
 
 def check_text(value, param):
-    # type: (object, str) -> str
+    # type: (Any, str) -> str
     """Any value, as a string (a path, a topic, a frame)."""
     return str(value)
 
 
 def parse_nvpmodel_modes(value, param='~nvpmodel_modes'):
-    # type: (object, str) -> Optional[Dict[float, int]]
+    # type: (Any, str) -> Optional[Dict[float, int]]
     """~nvpmodel_modes: {f_hz: mode id} (a mapping, or a list of [f_hz, mode id]); empty -> derive from the conf."""
     if value in (None, '', {}, []):
         return None
@@ -195,7 +195,7 @@ def parse_nvpmodel_modes(value, param='~nvpmodel_modes'):
 
 
 def parse_table_f_hz(value, param='~table_f_hz'):
-    # type: (object, str) -> Optional[List[float]]
+    # type: (Any, str) -> Optional[List[float]]
     """~table_f_hz: the frequencies [Hz] of the table built from ~models_dir, a list or a comma-separated
     string; empty -> None (the robot's own, from cpufreq)."""
     if value in (None, '', []):
