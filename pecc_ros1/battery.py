@@ -48,9 +48,9 @@ def energy_from_reading(voltage_v, charge_ah, capacity_ah, design_capacity_ah, p
     if math.isfinite(charge_ah) and charge_ah >= 0.0:
         return charge_ah * voltage_v * J_PER_WH, full_j
     if math.isfinite(percentage):
-        if not _finite_positive(design_capacity_ah) and full_ah is None:
-            raise BatteryError('capacity', 'a percentage but no capacity or design capacity to scale it')
         scale_ah = design_capacity_ah if _finite_positive(design_capacity_ah) else full_ah
+        if scale_ah is None:
+            raise BatteryError('capacity', 'a percentage but no capacity or design capacity to scale it')
         return percentage * scale_ah * voltage_v * J_PER_WH, full_j
     raise BatteryError('charge', 'neither a charge (Ah) nor a percentage')
 
@@ -116,9 +116,10 @@ class BatteryBudget(object):
     def available_j(self, now_s):
         # type: (float) -> Optional[float]
         """Energy left above the reserve [J] (0 at or below it); None without a usable reading."""
-        if self.problem(now_s):
+        energy_j = self.energy_j
+        if self.problem(now_s) or energy_j is None:
             return None
-        return max(0.0, self.energy_j - self.reserve_j())
+        return max(0.0, energy_j - self.reserve_j())
 
     def budget_j(self, now_s):
         # type: (float) -> Optional[float]
