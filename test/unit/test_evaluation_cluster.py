@@ -69,7 +69,8 @@ def test_simulated_worlds_on_a_local_cluster_are_the_local_ones(cluster_executor
     profile = Profile.from_csv(default_profile_path())
     spec = grid.GridSpec(routes=('RS',), rd_des_m=(0.5,), budget_factors=(1.15,), seeds=1, seed_offset=7,
                          controllers=('pecc_cal',))
-    backends = collections.OrderedDict((w.name, w.backend()) for w in (World('nominal'), World('heavy', {'mass_kg': 36.0})))
+    worlds = (World('nominal'), World('heavy', {'mass_kg': 36.0}))
+    backends = collections.OrderedDict((w.name, w.backend()) for w in worlds)
     local = grid.run_worlds(spec, profile, backends, jobs=1)
     on_cluster = _run_on(cluster_executor, spec, profile, backends)
     for name in backends:
