@@ -28,6 +28,13 @@ def polyline_length_m(points_xy):
     return float(np.sum(np.hypot(np.diff(points[:, 0]), np.diff(points[:, 1]))))
 
 
+def plan_ends_at(end_xy, goal_xy, tolerance_m):
+    # type: (Tuple[float, float], Tuple[float, float], float) -> bool
+    """A plan whose last point is within tolerance_m of the goal is a plan to that goal (a make_plan
+    query's plan, or the previous task's, ends elsewhere)."""
+    return math.hypot(end_xy[0] - goal_xy[0], end_xy[1] - goal_xy[1]) <= tolerance_m
+
+
 class PlanTracker(object):
     """Holds the current plan and answers d_r for a pose."""
 

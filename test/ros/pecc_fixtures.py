@@ -351,9 +351,11 @@ class FakeMoveBase(object):
             array.status_list = [GoalStatus(goal_id=goal_id, status=code) for goal_id, code in self._statuses.values()]
         self.status_pub.publish(array)
 
-    def send_goal(self, goal_id, x_m=10.0, plan=True, plan_length_m=10.0, active_after_s=0.0):
-        """A goal accepted (ACTIVE) at once or after active_after_s, with its plan published twice as
-        NavfnROS does."""
+    def send_goal(self, goal_id, x_m=None, plan=True, plan_length_m=10.0, active_after_s=0.0):
+        """A goal at (x_m, 0) (default: the plan's end) accepted (ACTIVE) at once or after active_after_s,
+        with its plan (from the origin along x) published twice."""
+        if x_m is None:
+            x_m = plan_length_m
         gid = GoalID(id=goal_id, stamp=rospy.Time.now())
         goal = MoveBaseActionGoal()
         goal.header.stamp = gid.stamp

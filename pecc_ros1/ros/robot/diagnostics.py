@@ -113,6 +113,10 @@ class PeccDiagnostics(object):
         if node.pose.tf_error:
             stat.add('tf', node.pose.tf_error)
         stat.add('remaining distance [m]', 'unknown' if remaining_m is None else '%.3f' % remaining_m)
+        stat.add('plans ignored (not for the task)', node.plans_ignored)
+        if node.last_plan_ignored:
+            stat.add('last plan ignored', node.last_plan_ignored)
+        stat.add('plan repeats skipped', node.plan_repeats)
         return stat
 
     def diagnose_speed(self, stat):

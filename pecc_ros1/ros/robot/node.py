@@ -50,6 +50,7 @@ from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 from pecc_ros1.ros.robot.estimate_service import EstimateService
 from pecc_ros1.ros.robot.pose_source import PoseSource
+from pecc_ros1.route import plan_ends_at
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.srv import SetBudget, SetBudgetResponse
 
@@ -69,13 +70,13 @@ def ros_now_s():
 
 
 def _plan_key(msg):
-    """What tells a repeat of a plan (NavfnROS publishes each twice) without reading its poses; None for
-    an unstamped plan, which is always read."""
+    """What tells the second copy of a planning cycle without reading its poses: NavfnROS publishes each
+    plan twice with one stamp, the second with the goal pose appended (n+1 poses), so the stamp, frame and
+    start say it; None for an unstamped plan, which is always read."""
     if not msg.poses or (msg.header.stamp.secs == 0 and msg.header.stamp.nsecs == 0):
         return None
-    first, last = msg.poses[0].pose.position, msg.poses[-1].pose.position
-    return (msg.header.stamp.secs, msg.header.stamp.nsecs, msg.header.frame_id, len(msg.poses),
-            first.x, first.y, last.x, last.y)
+    first = msg.poses[0].pose.position
+    return (msg.header.stamp.secs, msg.header.stamp.nsecs, msg.header.frame_id, first.x, first.y)
 
 
 def _rail_reader(msg_type):
@@ -110,6 +111,11 @@ class PeccNode(object):
         # control tick, task event, status and diagnostic does): a rail callback only appends.
         self._rail_inbox = collections.deque()  # type: collections.deque
         self._goal_seen_s = {}  # type: Dict[str, float]  # goal id -> when /move_base/goal showed it
+        self._goal_xy = {}  # type: Dict[str, Optional[Tuple[float, float]]]  # goal id -> its position (global frame)
+        self._task_goal_xy = None  # type: Optional[Tuple[float, float]]  # the task in progress's goal, if known
+        self.plans_ignored = 0  # plans not for the task in progress (a make_plan query's, the last task's ...)
+        self.last_plan_ignored = None  # type: Optional[str]
+        self.plan_repeats = 0  # second copies of a planning cycle, skipped
         self.speed_limit_mps = None  # type: Optional[float]  # the RD guard's limit; None: released
         self._chosen_cap_mps = None  # type: Optional[float]  # last published on ~chosen_speed_cap_mps
         self.speed_limits_dropped = 0
@@ -218,8 +224,9 @@ class PeccNode(object):
 
     def _on_plan(self, msg):
         key = _plan_key(msg)
-        if key is not None and key == self._last_plan_key and self.controller.plan.has_plan:
-            return  # the second copy NavfnROS publishes: nothing new (unless a task end cleared the plan)
+        if key is not None and key == self._last_plan_key:
+            self.plan_repeats += 1
+            return  # the second copy of a planning cycle: nothing new
         self._last_plan_key = key
         points = [(pose.pose.position.x, pose.pose.position.y) for pose in msg.poses]
         if not points:
@@ -232,7 +239,29 @@ class PeccNode(object):
                                    % (self.config.plan_topic, frame, self.config.global_frame))
         with self.lock:
             self._last_plan = (ros_now_s(), points)
-            self.controller.on_plan(points)
+            if self.controller.task_active:  # between tasks it waits for its task (_adopt_early_plan)
+                self._use_plan_if_for_task(points)
+
+    def _use_plan_if_for_task(self, points):
+        # type: (List[Tuple[float, float]]) -> bool
+        """Give the controller a plan that ends at the task's goal (any, when the goal is not known);
+        count and log the others (a make_plan query's, the last task's). Call with the lock held."""
+        goal_xy = self._task_goal_xy
+        if goal_xy is not None and not plan_ends_at(points[-1], goal_xy, self.config.plan_goal_tolerance_m):
+            self._ignore_plan('it ends at (%.2f, %.2f), not at the goal (%.2f, %.2f)' % (
+                points[-1][0], points[-1][1], goal_xy[0], goal_xy[1]))
+            return False
+        self._last_plan = None
+        self.controller.on_plan(points)
+        return True
+
+    def _ignore_plan(self, why):
+        # type: (str) -> None
+        self.plans_ignored += 1
+        task = self.controller.task
+        self.last_plan_ignored = 'for task %s: %s' % (task.task_id if task is not None else '?', why)
+        rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: a plan not for the task in progress ignored (%d so far): %s'
+                               % (self.config.plan_topic, self.plans_ignored, self.last_plan_ignored))
 
     def _on_speed_limit(self, msg):
         """The RD guard's cap: finite and positive = engaged, +inf = released; anything else is dropped."""
@@ -273,9 +302,20 @@ class PeccNode(object):
             stamp_s = msg.goal_id.stamp.to_sec()
             received_s = rospy.get_time()
             self._goal_seen_s[msg.goal_id.id] = min(received_s, stamp_s) if stamp_s > 0 else received_s
+            for goal_id in [g for g in self._goal_xy if g not in self._goal_seen_s]:
+                del self._goal_xy[goal_id]
+            self._goal_xy[msg.goal_id.id] = self._goal_in_global_frame(msg.goal.target_pose)
         rospy.loginfo('goal %s sent to move_base: (%.2f, %.2f) in %s', msg.goal_id.id,
                       msg.goal.target_pose.pose.position.x, msg.goal.target_pose.pose.position.y,
                       msg.goal.target_pose.header.frame_id)
+
+    def _goal_in_global_frame(self, pose):
+        # type: (object) -> Optional[Tuple[float, float]]
+        """The goal's (x, y) when it is given in ~global_frame (the plans' frame); None: not comparable."""
+        frame = pose.header.frame_id.lstrip('/')
+        if frame and frame != self.config.global_frame.lstrip('/'):
+            return None
+        return (pose.pose.position.x, pose.pose.position.y)
 
     def _on_goal_status(self, msg):
         statuses = [(s.goal_id.id, s.goal_id.stamp.to_sec(), s.status) for s in msg.status_list]
@@ -297,10 +337,12 @@ class PeccNode(object):
         now_s = rospy.get_time()
         for event in events:
             if event.kind == START:
+                self._task_goal_xy = self._goal_xy.get(event.goal_id)
                 self.controller.start_task(event.goal_id, now_s, self.battery.task_budget_j(now_s))
                 self._adopt_early_plan(event)
             elif event.kind == END:
                 self.controller.end_task(now_s, event.outcome)
+                self._task_goal_xy = None
                 if self.restore_at_task_end:
                     self._restore_actuators()
         self.publish_status()
@@ -308,14 +350,16 @@ class PeccNode(object):
     def _adopt_early_plan(self, event):
         """The plan of a new goal can arrive before its task starts here (the status array that says
         ACTIVE may come later), and ending the task it preempted clears the plan: give the new task the
-        last plan when it was received after the goal was sent."""
+        last plan not used yet when it was received after the goal was sent and ends at its goal."""
         if self.controller.plan.has_plan or self._last_plan is None:
             return
         known = [s for s in (self._goal_seen_s.get(event.goal_id), event.stamp_s) if s]
         sent_s = min(known) if known else None
         received_s, points = self._last_plan
-        if sent_s is not None and received_s >= sent_s:
-            self.controller.on_plan(points)
+        self._last_plan = None  # offered to one task start only
+        if sent_s is None or received_s < sent_s:
+            self._ignore_plan('received before the goal was sent')
+        elif self._use_plan_if_for_task(points):
             rospy.logdebug('task %s: its plan arrived before the task started (%.3f s after the goal)',
                            event.goal_id, received_s - sent_s)
 
