@@ -125,6 +125,21 @@ class FrequencyActuator(object):
             LOG.error('frequency backend %s: restore did not finish within %.1f s', self.kind, timeout_s)
         return done
 
+    def restore_outcome(self, done):
+        # type: (bool) -> str
+        """What shutdown() (which returned done) did, for the log: no backend, nothing changed (never
+        wrote), restored, or NOT restored (and why)."""
+        if self.backend is None:
+            return 'not used (no frequency backend)' if self.kind == 'none' else 'not available (%s)' % (
+                self.disabled_reason,)
+        with self._lock:
+            touched, restores = self._touched, self.restores
+        if self._snapshot is None:
+            return 'nothing changed (%s)' % self.disabled_reason
+        if not touched:
+            return 'restored' if restores else 'nothing changed'
+        return 'NOT restored (%s)' % ('see the error above' if done else 'no answer in time')
+
     def wait_idle(self, timeout_s):
         # type: (float) -> bool
         return True if self._worker is None else self._worker.wait_idle(timeout_s)

@@ -186,6 +186,20 @@ class SpeedActuator(object):
                       self._format(self.originals), self.error or 'timeout')
         return done
 
+    def restore_outcome(self, done):
+        # type: (bool) -> str
+        """What shutdown() (which returned done) did, for the log: restored, nothing changed (never
+        wrote), never reached (and why), or NOT restored (and why)."""
+        with self._cv:
+            ever_wrote, found, error = self._ever_wrote, self.originals is not None, self.error
+        if not ever_wrote:
+            if found:
+                return 'nothing changed'
+            return 'never reached (%s)' % error if error else 'never reached'
+        if done:
+            return 'restored'
+        return 'NOT restored (%s)' % (error or 'no answer in time')
+
     def state(self):
         # type: () -> Dict
         with self._cv:

@@ -189,3 +189,22 @@ def test_the_worker_survives_a_failing_handler():
     assert worker.wait_idle(2.0)
     assert handled == ['ok']
     worker.stop(1.0)
+
+
+def test_the_shutdown_says_what_was_restored_and_what_not(cpu_root, monkeypatch):
+    none = FrequencyActuator(None, 'none')
+    assert none.restore_outcome(none.shutdown(0.1)) == 'not used (no frequency backend)'
+    unavailable = FrequencyActuator(None, 'cpufreq', unavailable_reason='frequency backend cpufreq: no tree')
+    assert unavailable.restore_outcome(unavailable.shutdown(0.1)) == \
+        'not available (frequency backend cpufreq: no tree)'
+    untouched = started(make_frequency_backend('cpufreq', cpu_root))
+    assert untouched.restore_outcome(untouched.shutdown(2.0)) == 'nothing changed'
+    written = started(make_frequency_backend('cpufreq', cpu_root))
+    written.request(1574400000.0)
+    assert written.wait_idle(2.0)
+    assert written.restore_outcome(written.shutdown(2.0)) == 'restored'
+    failing = started(make_frequency_backend('cpufreq', cpu_root))
+    failing.request(1574400000.0)
+    assert failing.wait_idle(2.0)
+    refuse_writes(monkeypatch, 'scaling_governor', errno.EACCES)
+    assert failing.restore_outcome(failing.shutdown(2.0)).startswith('NOT restored')

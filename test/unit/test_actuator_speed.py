@@ -355,3 +355,23 @@ def test_shutdown_under_a_limit_restores_what_it_found(make):
     assert speeds(server.config)[:2] == (0.3, 0.3)
     assert actuator.shutdown(2.0)
     assert speeds(server.config) == speeds(DWA_DEFAULTS)
+
+
+def test_the_shutdown_says_what_was_restored_and_what_not(make):
+    absent = make(FakeDwa(up=False))
+    wait_until(lambda: absent.state()['error'])
+    assert absent.restore_outcome(absent.shutdown(0.2)).startswith('never reached (')
+    untouched = make(FakeDwa())
+    wait_until(lambda: untouched.state()['connected'])
+    assert untouched.restore_outcome(untouched.shutdown(1.0)) == 'nothing changed'
+    server = FakeDwa()
+    written = make(server)
+    written.request_cap(0.3)
+    assert written.wait_synced(2.0)
+    assert written.restore_outcome(written.shutdown(1.0)) == 'restored'
+    server = FakeDwa()
+    lost = make(server)
+    lost.request_cap(0.3)
+    assert lost.wait_synced(2.0)
+    server.up = False
+    assert lost.restore_outcome(lost.shutdown(0.3)).startswith('NOT restored (')

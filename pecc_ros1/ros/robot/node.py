@@ -502,10 +502,10 @@ class PeccNode(object):
             if self.controller.task_active:
                 self.controller.end_task(rospy.get_time(), 'shutdown')
         self.publish_status()
-        speed_ok = self.speed.shutdown(self.config.shutdown_timeout_s)
-        frequency_ok = self.frequency.shutdown(self.config.shutdown_timeout_s)
-        rospy.loginfo('pecc_node shut down: DWA %s, CPU frequency %s',
-                      'restored' if speed_ok else 'NOT restored', 'restored' if frequency_ok else 'NOT restored')
+        speed = self.speed.restore_outcome(self.speed.shutdown(self.config.shutdown_timeout_s))
+        frequency = self.frequency.restore_outcome(self.frequency.shutdown(self.config.shutdown_timeout_s))
+        log = rospy.logwarn if 'NOT restored' in speed + frequency else rospy.loginfo
+        log('pecc_node shut down: DWA %s; CPU frequency %s', speed, frequency)
 
 
 def main():
