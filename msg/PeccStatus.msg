@@ -16,7 +16,8 @@ float64 forecast_ebu      # predicted_energy_at_arrival_j / budget_j
 float64 epsilon_j_per_m   # reserve the decision needed beyond E_bpm
 float64 power_w           # total measured power, sum of the rails' latest values
 bool rd_infeasible        # no pair meets rd_des: the smallest-RD pair is used
-bool budget_insufficient  # the decision needed epsilon > 0
+bool budget_insufficient  # the forecast says the budget will not hold: forecast_ebu > 1
+bool reserve_needed       # the last decision needed epsilon > 0 J/m beyond its planning E_bpm (pecc_cal's holds a detour reserve): not a forecast
 bool sensor_stale         # at least one rail is stale; its power is estimated from the profile
 bool actuator_error       # a speed or frequency write failed
 bool rd_guard_active      # the RD guard's speed limit is in force: the DWA cap is min(s_max_mps, speed_limit_mps)

@@ -256,6 +256,7 @@ class TaskController(object):
         if remaining is not None and self.task is not None:
             budget_per_m = (state.energy_available_j / remaining) if remaining > 0 else nan
         predicted_power_w = None if decision is None else decision.power_w
+        forecast_ebu = at_arrival / state.budget_j if state.budget_j > 0 else nan
         return {
             'task_id': self.task.task_id if self.task is not None else '',
             'mode': self.settings.mode,
@@ -269,11 +270,14 @@ class TaskController(object):
             's_max_mps': nan if decision is None else decision.s_max_mps,
             'predicted_j_per_m': nan if per_metre is None else per_metre,
             'predicted_energy_at_arrival_j': at_arrival,
-            'forecast_ebu': at_arrival / state.budget_j if state.budget_j > 0 else nan,
+            'forecast_ebu': forecast_ebu,
             'epsilon_j_per_m': nan if latest is None else latest.epsilon_j_per_m,
             'power_w': self.meter.total_power_w(predicted_power_w),
             'rd_infeasible': latest is not None and not latest.rd_feasible,
-            'budget_insufficient': latest is not None and not latest.budget_feasible,
+            # The forecast's word, not the decision's: pecc_cal plans with a detour reserve, so its decision
+            # can need epsilon > 0 while the forecast holds (that is reserve_needed).
+            'budget_insufficient': math.isfinite(forecast_ebu) and forecast_ebu > 1.0,
+            'reserve_needed': latest is not None and not latest.budget_feasible,
             'sensor_stale': bool(self.meter.stale_rails()),
             'actuator_error': self.actuator_error,
         }

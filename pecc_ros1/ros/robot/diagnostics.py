@@ -170,20 +170,20 @@ class PeccDiagnostics(object):
             node.drain_rails()
             status = node.controller.status(rospy.get_time())
         ebu = status['forecast_ebu']
+        reserve = ''
+        if status['reserve_needed']:
+            reserve = '; the decision needed %.3f J/m beyond its planning budget per metre' % status['epsilon_j_per_m']
         if not status['task_active']:
             stat.summary(OK, 'no task')
         elif status['budget_insufficient']:
-            stat.summary(WARN, 'budget insufficient: the decision needed %.3f J/m of reserve'
-                         % status['epsilon_j_per_m'])
-        elif math.isfinite(ebu) and ebu > 1.0:
-            stat.summary(WARN, 'forecast EBU %.3f: the budget will not hold' % ebu)
+            stat.summary(WARN, 'budget insufficient: forecast EBU %.3f, the budget will not hold%s' % (ebu, reserve))
         elif status['rd_infeasible']:
             stat.summary(WARN, 'no pair meets rd_des: the smallest-RD pair is used')
         elif math.isfinite(ebu):
-            stat.summary(OK, 'on track: forecast EBU %.3f' % ebu)
+            stat.summary(OK, 'on track: forecast EBU %.3f%s' % (ebu, reserve))
         else:
-            stat.summary(OK, 'forecast not known yet')
+            stat.summary(OK, 'forecast not known yet%s' % reserve)
         for key in ('task_id', 'budget_j', 'energy_consumed_j', 'remaining_distance_m',
-                    'predicted_energy_at_arrival_j', 'forecast_ebu'):
+                    'predicted_energy_at_arrival_j', 'forecast_ebu', 'reserve_needed', 'epsilon_j_per_m'):
             stat.add(key, status[key])
         return stat
