@@ -38,9 +38,21 @@ class Row(object):
     """One task of the ledger, with the line it came from and its flags."""
     __slots__ = COLUMNS
 
-    def __init__(self, **values):
-        for name in COLUMNS:
-            setattr(self, name, values.get(name))
+    def __init__(self, line, task_id, mode, budget_j, energy_j, ebu, duration_s, distance_m, outcome, decisions,
+                 estimated_share, flags):
+        # type: (int, str, str, Optional[float], float, Optional[float], Optional[float], Optional[float], str, int, Optional[float], List[str]) -> None
+        self.line = line
+        self.task_id = task_id
+        self.mode = mode
+        self.budget_j = budget_j
+        self.energy_j = energy_j
+        self.ebu = ebu
+        self.duration_s = duration_s
+        self.distance_m = distance_m
+        self.outcome = outcome
+        self.decisions = decisions
+        self.estimated_share = estimated_share
+        self.flags = flags
 
     def as_list(self):
         # type: () -> List
