@@ -20,6 +20,7 @@
   <arg name="latency_monitor" default="true" doc="run latency_monitor (observed latency and RD in the table)"/>
   <arg name="demo_client" default="true" doc="false: only the simulated robot and pecc_node (ros_eval drives them)"/>
   <arg name="demo_client_required" default="true" doc="the client's end ends the launch (rosrun pecc_ros1 sim_demo sets false and ends it itself)"/>
+  <arg name="rviz" default="false" doc="true: open RViz on rviz/pecc.rviz (the plan coloured by PECC's predicted energy)"/>
   <arg name="output" default="screen"/>
 
   <param name="/use_sim_time" value="true"/>
@@ -63,4 +64,7 @@
     <param name="ledger_path" value="$(arg work_dir)/pecc_ledger.jsonl"/>
     <param name="summary_path" value="$(arg work_dir)/summary.json"/>
   </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find pecc_ros1)/rviz/pecc.rviz"
+        output="log"/>
 </launch>

@@ -49,6 +49,7 @@ from pecc_ros1.ros.robot.config import load_profile, read_config
 from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 from pecc_ros1.ros.robot.estimate_service import EstimateService
+from pecc_ros1.ros.robot.markers import PlanMarkers
 from pecc_ros1.ros.robot.pose_source import PoseSource
 from pecc_ros1.route import plan_ends_at
 from pecc_ros1.ros.rosconsole import route_core_logging
@@ -142,6 +143,7 @@ class PeccNode(object):
         for warning in self.platform_warnings:
             rospy.logwarn('pecc_node: %s' % warning)
         self.status_pub = rospy.Publisher('~status', PeccStatus, queue_size=1, latch=True)
+        self.markers = PlanMarkers(self)
         # The cap PECC chose (before the guard), so the guard can release once it is safe at that speed.
         self.chosen_cap_pub = rospy.Publisher('~chosen_speed_cap_mps', Float64, queue_size=1, latch=True)
         self.chosen_cap_pub.publish(Float64(math.nan))
@@ -463,6 +465,7 @@ class PeccNode(object):
     # ------------------------------------------------------------------ outputs
     def _status_tick(self):
         self.publish_status()
+        self.markers.maybe_publish()
         self.diagnostics.maybe_publish(rospy.get_time())
 
     def publish_status(self):
