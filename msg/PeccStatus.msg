@@ -10,6 +10,7 @@ float64 remaining_distance_m  # d_r along the current global plan
 float64 budget_j_per_m    # E_bpm = E_avail / d_r
 float64 f_hz              # chosen CPU frequency
 float64 s_max_mps         # chosen speed cap
+float64 s_max_confirmed_mps  # the speed cap DWA last confirmed holding, min(max_vel_x, max_vel_trans); NaN before DWA was reached
 float64 predicted_j_per_m # P^e / s_max of the chosen pair x the task's measured/predicted ratio so far (every mode)
 float64 predicted_energy_at_arrival_j  # E_consumed + predicted J/m x d_r
 float64 forecast_ebu      # predicted_energy_at_arrival_j / budget_j

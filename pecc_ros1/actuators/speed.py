@@ -6,8 +6,11 @@ than min_vel_trans: a min above the cap would leave no valid trajectory).
 
 All talking to the server happens in a worker thread, every wait bounded: dynamic_reconfigure's Client
 waits for the server without a timeout unless given one, and waits for the parameter descriptions
-without any. The control loop only posts the newest target (request_cap / request_restore) and never
-blocks. The worker
+without any; and a server that accepts a call and never answers (a frozen move_base) would hold a
+set_parameters call for ever. So each connection and each write runs in a thread of its own and is
+waited on for connect_timeout_s (pecc_node's ~speed_timeout_s) at most; a late call is abandoned (its
+result ignored, the link dropped and made anew). The control loop only posts the newest target
+(request_cap / request_restore) and never blocks. The worker
 - connects with a timeout and retries with exponential back-off while the server is absent;
 - writes only the parameters whose value differs from the server's (so only on a change);
 - probes the server between writes and reconnects when it is gone, re-applying the target to the
@@ -28,6 +31,7 @@ gives it pecc_ros1.ros.robot.dwa_client.DynamicReconfigureSpeedClient.
 import logging
 import math
 import threading
+import time
 from typing import Any, Callable, Dict, Optional, Tuple
 
 LOG = logging.getLogger(__name__)
@@ -98,6 +102,8 @@ class SpeedActuator(object):
         self.limit_mps = None  # type: Optional[float]  # the outside limit (RD guard); None: none
         self.applied_cap_mps = None  # type: Optional[float]
         self.writes = 0
+        self.abandoned_calls = 0
+        self._failing_since_s = None  # type: Optional[float]  # monotonic: since when DWA does not answer
         self.overrides = 0
         self.last_override = None  # type: Optional[Dict[str, float]]
         self._thread = threading.Thread(target=self._run, name='pecc-speed')
@@ -209,7 +215,54 @@ class SpeedActuator(object):
                     'applied_cap_mps': self.applied_cap_mps, 'server_values': dict(self._server),
                     'originals': dict(self.originals) if self.originals else None, 'writes': self.writes,
                     'overrides': self.overrides, 'last_override': self.last_override,
-                    'overridden': self._override_seen is not None}
+                    'overridden': self._override_seen is not None, 'abandoned_calls': self.abandoned_calls,
+                    'confirmed_cap_mps': self._confirmed_cap_locked(),
+                    'unanswered_s': None if self._failing_since_s is None
+                    else time.monotonic() - self._failing_since_s}
+
+    @property
+    def confirmed_cap_mps(self):
+        # type: () -> Optional[float]
+        """The cap DWA last said it holds, min(max_vel_x, max_vel_trans) [m/s]; None before it was reached."""
+        with self._cv:
+            return self._confirmed_cap_locked()
+
+    def _confirmed_cap_locked(self):
+        # type: () -> Optional[float]
+        caps = [self._server[key] for key in CAP_KEYS if key in self._server]
+        return min(caps) if caps else None
+
+    def _bounded(self, what, deadline_s, call, *args):
+        """call(*args) in a thread of its own, waited on for deadline_s at most; a late call is abandoned
+        (the thread ends whenever the server answers, if ever; its result is ignored) and raises
+        SpeedServerUnavailable."""
+        box = {}  # type: Dict[str, Any]
+        lock = threading.Lock()
+
+        def run():
+            try:
+                result = call(*args)
+            except Exception as error:  # handed to the worker below
+                result, box['error'] = None, error
+            with lock:
+                box['result'] = result
+                late = box.get('abandoned', False)
+            if late and hasattr(result, 'close'):
+                result.close()  # a link made after its caller gave up on it
+        thread = threading.Thread(target=run, name='pecc-speed-call')
+        thread.daemon = True
+        thread.start()
+        thread.join(deadline_s)
+        with lock:
+            box['abandoned'] = 'result' not in box
+        if box['abandoned']:
+            with self._cv:
+                self.abandoned_calls += 1
+            raise SpeedServerUnavailable('%s: %s not answered within %.1f s (abandoned)'
+                                         % (self.server_name, what, deadline_s))
+        if 'error' in box:
+            raise box['error']
+        return box['result']
 
     # ------------------------------------------------------------------ worker
     def _run(self):
@@ -250,7 +303,9 @@ class SpeedActuator(object):
     def _connect(self):
         # type: () -> bool
         try:
-            client = self._factory(self.server_name, self.connect_timeout_s, self._on_config)
+            # The factory waits for the service, the descriptions and the configuration: three waits.
+            client = self._bounded('connecting', 3.0 * self.connect_timeout_s + 1.0, self._factory,
+                                   self.server_name, self.connect_timeout_s, self._on_config)
         except Exception as error:  # SpeedServerUnavailable, or whatever a half-up master raises
             self._unreachable(str(error) or type(error).__name__)
             return False
@@ -269,6 +324,8 @@ class SpeedActuator(object):
             # After every (re)connection the target is applied again: a restarted server forgot it.
             self._synced = not self._pending_locked()
             recovered, self.error = self.error, None
+            if self._synced:  # with a write pending, DWA has answered once it took the write (_apply)
+                self._failing_since_s = None
         if first:
             LOG.info('DWA server %s found: %s (restored at shutdown)', self.server_name, self._format(found))
         elif recovered:
@@ -281,6 +338,8 @@ class SpeedActuator(object):
             first = self.error is None
             self.error = reason
             self.connected = False
+            if self._failing_since_s is None:
+                self._failing_since_s = time.monotonic()
         if first:
             LOG.warning('DWA server %s unreachable (%s); retrying with back-off up to %.0f s',
                         self.server_name, reason, self.retry_max_s)
@@ -338,8 +397,11 @@ class SpeedActuator(object):
             client = self._client
         result = current
         if changes:
+            with self._cv:
+                self._ever_wrote = True  # even a call abandoned may land: restore at shutdown
             try:
-                result = speed_values(client.update(changes))
+                result = speed_values(self._bounded('set_parameters %s' % self._format(changes),
+                                                    self.connect_timeout_s, client.update, changes))
             except SpeedServerUnavailable as error:
                 with self._cv:
                     self._writing = False
@@ -347,6 +409,7 @@ class SpeedActuator(object):
                 return False
         with self._cv:
             self._writing = False
+            self._failing_since_s = None
             self._server.update(result)
             if changes:
                 self.writes += 1

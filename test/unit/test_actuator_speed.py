@@ -375,3 +375,50 @@ def test_the_shutdown_says_what_was_restored_and_what_not(make):
     assert lost.wait_synced(2.0)
     server.up = False
     assert lost.restore_outcome(lost.shutdown(0.3)).startswith('NOT restored (')
+
+
+class FrozenClient(FakeClient):
+    """A server that accepts set_parameters and does not answer while frozen (SIGSTOP)."""
+
+    def update(self, changes):
+        self.server.thawed.wait()
+        return FakeClient.update(self, changes)
+
+
+def test_a_frozen_server_is_abandoned_after_the_timeout_and_retried(make):
+    server = FakeDwa()
+    server.thawed = threading.Event()
+    server.factory_class = FrozenClient
+    frozen_factory = lambda name, timeout_s, callback: FrozenClient(server, callback)  # noqa: E731
+    server.factory = frozen_factory
+    actuator = make(server, connect_timeout_s=0.2)
+    wait_until(lambda: actuator.state()['connected'])
+    started = time.monotonic()
+    actuator.request_cap(0.3)
+    wait_until(lambda: actuator.failing, timeout_s=2.0)
+    assert time.monotonic() - started < 1.0, 'the call is abandoned after connect_timeout_s, not waited on'
+    state = actuator.state()
+    assert state['abandoned_calls'] >= 1 and 'not answered within 0.2 s' in state['error']
+    assert state['confirmed_cap_mps'] == 0.55, 'DWA still holds what it had: that is what is confirmed'
+    assert actuator.requested_cap_mps == 0.3
+    wait_until(lambda: actuator.state()['unanswered_s'] > 0.3)
+    server.thawed.set()  # the server answers again: the cap is applied on a new link
+    assert actuator.wait_synced(3.0)
+    assert not actuator.failing and actuator.state()['unanswered_s'] is None
+    assert actuator.confirmed_cap_mps == 0.3 and speeds(server.config)[:2] == (0.3, 0.3)
+
+
+def test_shutdown_on_a_frozen_server_ends_in_time_and_says_not_restored(make):
+    server = FakeDwa()
+    server.thawed = threading.Event()
+    server.thawed.set()
+    server.factory = lambda name, timeout_s, callback: FrozenClient(server, callback)
+    actuator = make(server, connect_timeout_s=0.2)
+    actuator.request_cap(0.3)
+    assert actuator.wait_synced(2.0)
+    server.thawed.clear()  # frozen from now on
+    started = time.monotonic()
+    done = actuator.shutdown(0.5)
+    assert time.monotonic() - started < 2.0
+    assert not done and actuator.restore_outcome(done).startswith('NOT restored (')
+    server.thawed.set()

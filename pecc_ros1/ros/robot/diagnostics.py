@@ -123,7 +123,8 @@ class PeccDiagnostics(object):
         node = self.node
         state = node.speed.state()
         if state['error']:
-            stat.summary(ERROR, '%s unreachable, retrying: %s' % (state['server'], state['error']))
+            stat.summary(ERROR, 'DWA not answering for %.0f s: %s unreachable, retrying with back-off: %s'
+                         % (state['unanswered_s'] or 0.0, state['server'], state['error']))
         elif state['limit_mps'] is not None:
             chosen = state['requested_cap_mps']
             stat.summary(WARN, 'RD guard engaged: cap limited to %.3f m/s (PECC chose %s)' % (
@@ -137,7 +138,8 @@ class PeccDiagnostics(object):
             stat.summary(WARN, 'connecting to %s' % state['server'])
         else:
             stat.summary(OK, 'connected to %s, values found at start in force' % state['server'])
-        for key in ('connected', 'requested_cap_mps', 'applied_cap_mps', 'writes', 'overrides'):
+        for key in ('connected', 'requested_cap_mps', 'applied_cap_mps', 'confirmed_cap_mps', 'writes',
+                    'abandoned_calls', 'overrides'):
             stat.add(key, state[key])
         limit_mps = node.speed_limit_mps
         stat.add('rd guard limit [m/s]', 'released' if limit_mps is None else '%.3f' % limit_mps)

@@ -475,6 +475,8 @@ class PeccNode(object):
             limit_mps = self.speed_limit_mps
             status['rd_guard_active'] = limit_mps is not None and status['mode'] != 'off'
             status['speed_limit_mps'] = math.inf if limit_mps is None else limit_mps
+            confirmed_mps = self.speed.confirmed_cap_mps
+            status['s_max_confirmed_mps'] = math.nan if confirmed_mps is None else confirmed_mps
             status.update(self.battery.status_fields(rospy.get_time()))
         msg = PeccStatus()
         msg.header.stamp = rospy.Time.now()
