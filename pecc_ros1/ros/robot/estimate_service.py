@@ -20,7 +20,7 @@ from nav_msgs.srv import GetPlan, GetPlanRequest
 
 from pecc_ros1.estimate import TaskEstimate, estimate_task
 from pecc_ros1.route import polyline_length_m
-from pecc_ros1.srv import EstimateTask, EstimateTaskResponse
+from pecc_ros1.srv import EstimateTask, EstimateTaskRequest, EstimateTaskResponse
 
 REFUSAL_HINT = ('move_base plans for others only while it has no goal; the goal of the task in progress '
                 'is priced on its plan, another goal after the task (or with ~make_plan_service on a '
@@ -131,7 +131,7 @@ class EstimateService(object):
         return battery if battery is not None else (controller.default_budget_j or None)
 
     def _plan_length_m(self, request, start_xy):
-        # type: (object, Optional[Tuple[float, float]]) -> float
+        # type: (EstimateTaskRequest, Optional[Tuple[float, float]]) -> float
         plan_request = GetPlanRequest()
         plan_request.goal = request.goal
         if request.start.header.frame_id:
@@ -179,8 +179,9 @@ class EstimateService(object):
         response.least_budget_j = estimate.least_budget_j if estimate.budget_j is not None else estimate.least_energy_j
         available_j = self.battery_budget.available_j() if self.battery_budget is not None else None
         response.battery_available_j = math.nan if available_j is None else available_j
-        response.battery_insufficient = available_j is not None and estimate.least_energy_j > available_j
-        if response.battery_insufficient:
+        response.battery_insufficient = False
+        if available_j is not None and estimate.least_energy_j > available_j:
+            response.battery_insufficient = True
             response.message += '; the battery has %.0f J left, the task needs at least %.0f J' % (
                 available_j, estimate.least_energy_j)
         return response
