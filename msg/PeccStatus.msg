@@ -21,6 +21,7 @@ bool budget_insufficient  # the forecast says the budget will not hold: forecast
 bool reserve_needed       # the last decision needed epsilon > 0 J/m beyond its planning E_bpm (pecc_cal's holds a detour reserve): not a forecast
 bool sensor_stale         # at least one rail is stale; its power is estimated from the profile
 bool actuator_error       # a speed or frequency write failed
+bool ledger_error         # a task record is not on disk: a write failed or hangs (/diagnostics 'Ledger')
 bool rd_guard_active      # the RD guard's speed limit is in force: the DWA cap is min(s_max_mps, speed_limit_mps)
 float64 speed_limit_mps   # the RD guard's latest speed limit [m/s]; +inf when released (or none received)
 bool battery_insufficient   # the task needs more than the battery has left above its reserve (~battery_topic)

@@ -42,7 +42,7 @@ class Task(object):
 
 class TaskController(object):
     def __init__(self, profile, settings, rail_names, default_budget_j=3000.0, stale_after_s=1.0,
-                 ledger_path=None, max_power_w=2000.0, first_sample_grace_s=0.0):
+                 ledger_path=None, max_power_w=2000.0, first_sample_grace_s=0.0, ledger=None):
         # type: (Profile, Settings, Iterable[str], float, float, Optional[str], float, float) -> None
         self.profile = profile
         self.settings = settings
@@ -51,7 +51,8 @@ class TaskController(object):
                                  first_sample_grace_s=first_sample_grace_s)
         self.plan = PlanTracker()
         self.odometer = OdometerFromPoses()
-        self.ledger = TaskLedger(ledger_path) if ledger_path else None
+        # ledger: any object with append(record) (pecc_node's LedgerWriter); else a TaskLedger on ledger_path.
+        self.ledger = ledger if ledger is not None else (TaskLedger(ledger_path) if ledger_path else None)
         self.task = None  # type: Optional[Task]
         self.policy = None  # type: Optional[Policy]
         self.applied = None  # type: Optional[Decision]  # the pair in force on the robot

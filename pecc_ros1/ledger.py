@@ -2,14 +2,19 @@
 
 A crash can cut at most the line being written; readers skip a truncated last line with a warning. A
 write that fails (disk full, permission) keeps the record in memory and is retried with the next one,
-so nothing measured is lost while the process lives.
+so nothing measured is lost while the process lives. LedgerWriter puts the writing in a thread of its
+own behind a bounded queue, so a disk that fails or blocks (a hung mount, a FIFO) never holds the
+caller; at close, what could not be written goes to a fallback file.
 """
+import collections
 import io
 import json
 import logging
 import math
 import os
-from typing import Dict, List
+import threading
+import time
+from typing import Dict, List, Optional
 
 LOG = logging.getLogger(__name__)
 
@@ -24,11 +29,17 @@ class TaskLedger(object):
         self.path = path
         self.pending = []  # type: List[Dict]
         self.written = 0
+        self.last_error = None  # type: Optional[str]
 
     def append(self, record):
         # type: (Dict) -> bool
         """Write record (and any earlier record whose write failed); True when all are on disk."""
         self.pending.append(json_safe(record))
+        return self.write_pending()
+
+    def write_pending(self):
+        # type: () -> bool
+        """Write the records kept from failed writes; True when all are on disk."""
         try:
             directory = os.path.dirname(os.path.abspath(self.path))
             if not os.path.isdir(directory):
@@ -41,10 +52,118 @@ class TaskLedger(object):
                     self.pending.pop(0)
                     self.written += 1
         except (IOError, OSError) as error:
+            self.last_error = '%s' % (error.strerror or error)
             LOG.error('ledger %s: cannot write (%s); %d record(s) kept in memory for the next try',
                       self.path, error, len(self.pending))
             return False
+        self.last_error = None
         return True
+
+
+class LedgerWriter(object):
+    """A TaskLedger written by a thread of its own: append() only queues (at most max_queued records;
+    beyond, the record is refused and counted), the thread writes, and retries every retry_s after a
+    failure. state() says what is pending and why; close() hands what is left to a fallback file."""
+
+    def __init__(self, path, max_queued=1000, retry_s=5.0, stuck_after_s=2.0):
+        # type: (str, int, float, float) -> None
+        self.ledger = TaskLedger(path)
+        self.path = path
+        self.max_queued = int(max_queued)
+        self.retry_s = float(retry_s)
+        self.stuck_after_s = float(stuck_after_s)
+        self._cv = threading.Condition()
+        self._queue = collections.deque()  # type: collections.deque
+        self._writing_since_s = None  # type: Optional[float]  # monotonic: a write in flight since then
+        self._stopping = False
+        self.refused = 0
+        self.last_error = None  # type: Optional[str]
+        self._thread = threading.Thread(target=self._run, name='pecc-ledger')
+        self._thread.daemon = True
+        self._thread.start()
+
+    def append(self, record):
+        # type: (Dict) -> bool
+        """Queue record for the writer; False (logged, counted) when the queue is full or closed."""
+        with self._cv:
+            if self._stopping or len(self._queue) >= self.max_queued:
+                self.refused += 1
+                LOG.error('ledger %s: %d record(s) already wait for the disk; task %s not queued',
+                          self.path, len(self._queue), record.get('task_id'))
+                return False
+            self._queue.append(json_safe(record))
+            self._cv.notify_all()
+        return True
+
+    def state(self):
+        # type: () -> Dict
+        """pending (records not on disk yet), failing (a write failed, or one has been in flight for over
+        stuck_after_s), error (why), written, refused."""
+        with self._cv:
+            pending = len(self._queue) + len(self.ledger.pending)
+            stuck = self._writing_since_s is not None and time.monotonic() - self._writing_since_s > self.stuck_after_s
+            error = self.last_error
+            if stuck and error is None:
+                error = 'a write has not returned for %.0f s' % (time.monotonic() - self._writing_since_s)
+            return {'pending': pending, 'failing': pending > 0 and (stuck or self.last_error is not None),
+                    'error': error, 'written': self.ledger.written, 'refused': self.refused}
+
+    def close(self, timeout_s, fallback_path):
+        # type: (float, str) -> Optional[str]
+        """Let the thread write what it can within timeout_s, then write what is left to fallback_path;
+        returns the fallback's path when it was used (None: everything went to the ledger). A fallback
+        that cannot be written either is logged record by record, so no task is lost."""
+        with self._cv:
+            self._stopping = True
+            self._cv.notify_all()
+        self._thread.join(timeout_s)
+        with self._cv:
+            left = list(self.ledger.pending) + list(self._queue)
+            self._queue.clear()
+        if not left:
+            return None
+        try:
+            directory = os.path.dirname(os.path.abspath(fallback_path))
+            if not os.path.isdir(directory):
+                os.makedirs(directory)
+            with io.open(fallback_path, 'a', encoding='utf-8') as stream:
+                for record in left:
+                    stream.write(json.dumps(record, sort_keys=True, allow_nan=False) + u'\n')
+                stream.flush()
+                os.fsync(stream.fileno())
+        except (IOError, OSError) as error:
+            for record in left:
+                LOG.error('ledger %s and its fallback %s not written (%s): %s', self.path, fallback_path, error,
+                          json.dumps(record, sort_keys=True, allow_nan=False))
+            return None
+        LOG.error('ledger %s not written (%s): %d task(s) saved to %s instead', self.path,
+                  self.last_error or 'the disk did not answer in time', len(left), fallback_path)
+        return fallback_path
+
+    def _run(self):
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._queue or self._stopping or self.ledger.pending)
+                if self._stopping and not self._queue and not self.ledger.pending:
+                    return
+                self.ledger.pending.extend(self._queue)
+                self._queue.clear()
+                self._writing_since_s = time.monotonic()
+            ok = self._write()
+            with self._cv:
+                self._writing_since_s = None
+                if self._stopping and not ok:
+                    return  # close() takes over what is left
+            if not ok:
+                with self._cv:
+                    self._cv.wait_for(lambda: self._stopping, self.retry_s)
+
+    def _write(self):
+        # type: () -> bool
+        ok = self.ledger.write_pending()
+        with self._cv:
+            self.last_error = None if ok else self.ledger.last_error
+        return ok
 
 
 def json_safe(value):

@@ -12,6 +12,7 @@ import rospkg
 import rospy
 
 from pecc_ros1.battery import BUDGET_SOURCES
+from pecc_ros1.ledger_file import ledger_path_problem
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.table import TableError, profile_from_models
 from pecc_ros1.param_checks import (CPUFREQ_METHODS, FREQUENCY_BACKENDS, POSE_SOURCES, SOLVERS, TABLE_SPEED_PARAMS,
@@ -131,6 +132,9 @@ def _read_loop_parameters(config):
     # type: (PeccConfig) -> None
     default_ledger = os.path.join(rospkg.get_ros_home(), 'pecc_ledger.jsonl')
     config.ledger_path = params.get('ledger_path', default_ledger, check_text)
+    problem = ledger_path_problem(config.ledger_path) if config.ledger_path else None
+    if problem:
+        raise ConfigError('~ledger_path %s: %s' % (config.ledger_path, problem))
     config.control_rate_hz = params.get('control_rate_hz', 5.0, check_positive)
     config.status_rate_hz = params.get('status_rate_hz', 2.0, check_positive)
     config.diagnostic_period_s = params.get('diagnostic_period', 1.0, check_positive)

@@ -32,6 +32,7 @@ class PeccDiagnostics(object):
         self.updater.add('Frequency actuator', self.diagnose_frequency)
         self.updater.add('Energy budget', self.diagnose_budget)
         self.updater.add('Control loop', self.diagnose_loop)
+        self.updater.add('Ledger', self.diagnose_ledger)
 
     def maybe_publish(self, now_s):
         # type: (float) -> None
@@ -43,6 +44,23 @@ class PeccDiagnostics(object):
                 elapsed_s >= config.diagnostic_period_s - 0.5 / config.status_rate_hz:
             self._last_s = now_s
             self.updater.force_update()
+
+    def diagnose_ledger(self, stat):
+        ledger = self.node.ledger
+        if ledger is None:
+            stat.summary(OK, 'no ledger (~ledger_path empty)')
+            return stat
+        state = ledger.state()
+        if state['failing']:
+            stat.summary(ERROR, 'ledger not written: %d task(s) pending (%s)' % (state['pending'], state['error']))
+        elif state['refused']:
+            stat.summary(ERROR, 'ledger: %d task(s) refused, the queue was full' % state['refused'])
+        else:
+            stat.summary(OK, '%d task(s) written to %s' % (state['written'], ledger.path))
+        stat.add('path', ledger.path)
+        for key in ('written', 'pending', 'refused'):
+            stat.add(key, state[key])
+        return stat
 
     def diagnose_loop(self, stat):
         node = self.node

@@ -20,11 +20,13 @@ the controller; actuators work in their own threads, so no callback ever waits o
 import collections
 import copy
 import math
+import os
 import threading
 import time
 import traceback
 from typing import Dict, List, Optional, Tuple
 
+import rospkg
 import rospy
 from actionlib_msgs.msg import GoalStatusArray
 from dynamic_reconfigure.server import Server
@@ -39,7 +41,8 @@ from pecc_ros1.cfg import PECCConfig
 from pecc_ros1.controller import TaskController
 from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
 from pecc_ros1.hardware import platform
-from pecc_ros1.ledger_file import set_aside_cut_ledger_line
+from pecc_ros1.ledger import LedgerWriter
+from pecc_ros1.ledger_file import set_aside_bad_ledger_lines, set_aside_cut_ledger_line
 from pecc_ros1.msg import PeccStatus
 from pecc_ros1.param_checks import ConfigError, check_reconfigure, settings_from_config
 from pecc_ros1.policy import Settings
@@ -58,6 +61,7 @@ from pecc_ros1.srv import SetBudget, SetBudgetResponse
 NODE_NAME = 'pecc'
 LOG_THROTTLE_S = 10.0
 REMEMBERED_GOALS = 64
+LEDGER_CLOSE_S = 2.0  # at shutdown, the ledger's writer gets this long before the fallback file is used
 RAIL_DRAIN_AT = 256  # queued rail samples that make a rail callback integrate them itself
 
 
@@ -122,11 +126,9 @@ class PeccNode(object):
         self.speed_limits_dropped = 0
         config = self.config = read_config()
         self.profile = load_profile(config)  # ProfileError / ConfigError: the node refuses to start
-        if config.ledger_path and set_aside_cut_ledger_line(config.ledger_path):
-            rospy.logwarn('ledger %s: its last line was cut (the node was killed while writing it?); moved to %s.cut'
-                          % (config.ledger_path, config.ledger_path))
+        self.ledger = self._open_ledger(config.ledger_path) if config.ledger_path else None
         self.controller = TaskController(self.profile, Settings(), [rail.name for rail in config.rails],
-                                         ledger_path=config.ledger_path or None, max_power_w=config.max_power_w,
+                                         ledger=self.ledger, max_power_w=config.max_power_w,
                                          first_sample_grace_s=config.rail_first_sample_grace_s)
         self.battery = BatterySource(self, config)
         self.restore_at_task_end = False
@@ -162,6 +164,19 @@ class PeccNode(object):
                       config.speed_server, config.frequency_backend, self.controller.settings.mode)
 
     # ------------------------------------------------------------------ set-up
+    @staticmethod
+    def _open_ledger(path):
+        # type: (str) -> LedgerWriter
+        """What is not a task record is set aside first (a cut last line to .cut, garbage to .bad), so the
+        ledger stays readable; then the writer thread."""
+        if set_aside_cut_ledger_line(path):
+            rospy.logwarn('ledger %s: its last line was cut (the node was killed while writing it?); moved to %s.cut'
+                          % (path, path))
+        bad = set_aside_bad_ledger_lines(path)
+        if bad:
+            rospy.logwarn('ledger %s: %d line(s) that are not task records moved to %s.bad' % (path, bad, path))
+        return LedgerWriter(path)
+
     def _make_frequency_actuator(self):
         # type: () -> FrequencyActuator
         config = self.config
@@ -476,6 +491,7 @@ class PeccNode(object):
             status['rd_guard_active'] = limit_mps is not None and status['mode'] != 'off'
             status['speed_limit_mps'] = math.inf if limit_mps is None else limit_mps
             confirmed_mps = self.speed.confirmed_cap_mps
+            status['ledger_error'] = self.ledger is not None and self.ledger.state()['failing']
             status['s_max_confirmed_mps'] = math.nan if confirmed_mps is None else confirmed_mps
             status.update(self.battery.status_fields(rospy.get_time()))
         msg = PeccStatus()
@@ -507,6 +523,9 @@ class PeccNode(object):
             if self.controller.task_active:
                 self.controller.end_task(rospy.get_time(), 'shutdown')
         self.publish_status()
+        if self.ledger is not None:
+            # What the disk did not take goes beside the node's log, so that no task is lost.
+            self.ledger.close(LEDGER_CLOSE_S, os.path.join(rospkg.get_log_dir(), 'pecc_ledger_unwritten.jsonl'))
         speed = self.speed.restore_outcome(self.speed.shutdown(self.config.shutdown_timeout_s))
         frequency = self.frequency.restore_outcome(self.frequency.shutdown(self.config.shutdown_timeout_s))
         log = rospy.logwarn if 'NOT restored' in speed + frequency else rospy.loginfo
