@@ -12,6 +12,7 @@ Rules:
   the old task as preempted before the new one starts, whatever order the topics deliver in.
 - A goal that has ended never starts again: status arrays keep listing finished goals for a while, and a
   status message sent before the result may be delivered after it.
+- The action server gone (on_server_gone: its status silent, its publisher gone) ends the task as lost.
 """
 import collections
 from typing import Deque, Iterable, List, Optional, Set, Tuple
@@ -113,6 +114,14 @@ class GoalTracker(object):
                 self._active_stamp_s = newest_stamp_s
                 events.append(TaskEvent(START, newest_id, stamp_s=newest_stamp_s))
         return events
+
+    def on_server_gone(self):
+        # type: () -> List[TaskEvent]
+        """The action server is gone (the caller tells: status silent past a timeout, no publisher left):
+        the task in progress ends as lost."""
+        if self.active_goal_id is None:
+            return []
+        return [self._end_active('lost')]
 
     def on_result(self, goal_id, code):
         # type: (str, int) -> List[TaskEvent]

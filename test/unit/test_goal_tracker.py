@@ -74,3 +74,12 @@ def test_empty_goal_ids_are_ignored():
     tracker = GoalTracker()
     assert tracker.on_status([('', 1.0, ACTIVE)]) == []
     assert tracker.on_result('', SUCCEEDED) == []
+
+
+def test_the_server_gone_ends_the_task_as_lost_for_good():
+    tracker = GoalTracker()
+    assert tracker.on_server_gone() == [], 'no task, nothing to end'
+    tracker.on_status([('g1', 1.0, ACTIVE)])
+    assert tracker.on_server_gone() == [end('g1', 'lost')]
+    assert tracker.active_goal_id is None
+    assert tracker.on_status([('g1', 1.0, ACTIVE)]) == [], 'a late status of the lost goal does not restart it'

@@ -60,6 +60,7 @@ class PeccConfig(object):
         self.s_max_ceiling_mps = 0.0
         self.speed_limit_topic = '/latency_monitor/speed_cap_mps'
         self.plan_goal_tolerance_m = 1.0  # a plan is the task's when it ends this near the goal
+        self.move_base_timeout_s = 5.0  # move_base's status silent this long during a task: it is gone
         self.cal_margin = 0.0
         # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
         self.make_plan_service = '/move_base/make_plan'
@@ -112,6 +113,7 @@ def _read_topics_and_frames(config):
     config.pose_timeout_s = params.get('pose_timeout_s', DEFAULT_POSE_TIMEOUT_S, check_positive)
     config.speed_limit_topic = params.get('speed_limit_topic', config.speed_limit_topic, check_text)
     config.plan_goal_tolerance_m = params.get('plan_goal_tolerance_m', 1.0, check_positive)
+    config.move_base_timeout_s = params.get('move_base_timeout_s', 5.0, check_positive)
 
 
 def _read_actuator_parameters(config):

@@ -124,6 +124,7 @@ class PeccNode(object):
         self.speed_limit_mps = None  # type: Optional[float]  # the RD guard's limit; None: released
         self._chosen_cap_mps = None  # type: Optional[float]  # last published on ~chosen_speed_cap_mps
         self.speed_limits_dropped = 0
+        self._last_status_s = None  # type: Optional[float]  # when move_base's status last came [s, ROS time]
         config = self.config = read_config()
         self.profile = load_profile(config)  # ProfileError / ConfigError: the node refuses to start
         self.ledger = self._open_ledger(config.ledger_path) if config.ledger_path else None
@@ -194,7 +195,8 @@ class PeccNode(object):
             rospy.Subscriber(rail.topic, message_class, self._on_rail, callback_args=(rail.name, read),
                              queue_size=100)
         rospy.Subscriber(config.plan_topic, Path, self._on_plan, queue_size=2)
-        rospy.Subscriber(config.move_base_ns + '/status', GoalStatusArray, self._on_goal_status, queue_size=10)
+        self._status_sub = rospy.Subscriber(config.move_base_ns + '/status', GoalStatusArray, self._on_goal_status,
+                                            queue_size=10)
         rospy.Subscriber(config.move_base_ns + '/result', MoveBaseActionResult, self._on_goal_result, queue_size=10)
         rospy.Subscriber(config.move_base_ns + '/goal', MoveBaseActionGoal, self._on_goal, queue_size=10)
         rospy.Subscriber('~budget', Float64, self._on_budget, queue_size=10)
@@ -337,7 +339,27 @@ class PeccNode(object):
     def _on_goal_status(self, msg):
         statuses = [(s.goal_id.id, s.goal_id.stamp.to_sec(), s.status) for s in msg.status_list]
         with self.lock:
+            self._last_status_s = rospy.get_time()
             self._handle_task_events(self.tracker.on_status(statuses))
+
+    def _check_move_base(self, now_s):
+        # type: (float) -> None
+        """During a task, move_base gone (its status silent for ~move_base_timeout_s, or no publisher of it
+        left) ends the task as lost (call with the lock held)."""
+        if self.tracker.active_goal_id is None:
+            return
+        last_s = self._last_status_s
+        if last_s is None or now_s < last_s:
+            self._last_status_s = now_s  # a clock gone back: count the silence from now
+            return
+        silent_s = now_s - last_s
+        if self._status_sub.get_num_connections() > 0 and silent_s <= self.config.move_base_timeout_s:
+            return
+        why = ('no publisher of %s left' % self._status_sub.name if self._status_sub.get_num_connections() == 0
+               else '%s silent for %.1f s' % (self._status_sub.name, silent_s))
+        rospy.logwarn('move_base gone (%s): task %s closed as lost%s', why, self.tracker.active_goal_id,
+                      '; DWA and the CPU restored' if self.restore_at_task_end else '')
+        self._handle_task_events(self.tracker.on_server_gone())
 
     def _on_goal_result(self, msg):
         with self.lock:
@@ -449,6 +471,7 @@ class PeccNode(object):
                 self.controller.on_pose(pose[0], pose[1])
             else:
                 self.controller.on_pose_lost()  # none yet, or too old: d_r unknown, the pair is held
+            self._check_move_base(now_s)
             decision = self.controller.tick(now_s)
             if decision is not None:
                 self._actuate(decision)
