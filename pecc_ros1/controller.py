@@ -10,7 +10,7 @@ report_actuator_error), and status() reflects the state for ~status and /diagnos
 """
 import logging
 import math
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 from pecc_ros1.calibration import PerMetreCalibration
 from pecc_ros1.decide import Decision
@@ -43,7 +43,7 @@ class Task(object):
 class TaskController(object):
     def __init__(self, profile, settings, rail_names, default_budget_j=3000.0, stale_after_s=1.0,
                  ledger_path=None, max_power_w=2000.0, first_sample_grace_s=0.0, ledger=None):
-        # type: (Profile, Settings, Iterable[str], float, float, Optional[str], float, float) -> None
+        # type: (Profile, Settings, Iterable[str], float, float, Optional[str], float, float, Any) -> None
         self.profile = profile
         self.settings = settings
         self.default_budget_j = float(default_budget_j)

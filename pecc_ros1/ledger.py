@@ -101,10 +101,12 @@ class LedgerWriter(object):
         stuck_after_s), error (why), written, refused."""
         with self._cv:
             pending = len(self._queue) + len(self.ledger.pending)
-            stuck = self._writing_since_s is not None and time.monotonic() - self._writing_since_s > self.stuck_after_s
+            since_s = self._writing_since_s
+            in_flight_s = 0.0 if since_s is None else time.monotonic() - since_s
+            stuck = since_s is not None and in_flight_s > self.stuck_after_s
             error = self.last_error
             if stuck and error is None:
-                error = 'a write has not returned for %.0f s' % (time.monotonic() - self._writing_since_s)
+                error = 'a write has not returned for %.0f s' % in_flight_s
             return {'pending': pending, 'failing': pending > 0 and (stuck or self.last_error is not None),
                     'error': error, 'written': self.ledger.written, 'refused': self.refused}
 
