@@ -329,6 +329,14 @@ def type_comment_names(source):
     return names
 
 
+def string_constants(node):
+    """The str literals under node (ast.Str up to Python 3.7, ast.Constant from 3.8, when ast.Str went)."""
+    if sys.version_info < (3, 8):
+        return [element.s for element in ast.walk(node) if isinstance(element, ast.Str)]
+    return [element.value for element in ast.walk(node)
+            if isinstance(element, ast.Constant) and isinstance(element.value, str)]
+
+
 def unused_imports(path, source):
     """'path:line name' for each imported name that neither the code, `__all__`, nor a `# type:` comment uses.
     A line marked `# noqa: F401` (an import for its side effect) is skipped."""
@@ -339,7 +347,7 @@ def unused_imports(path, source):
         if isinstance(node, ast.Name):
             used.add(node.id)
         elif isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == '__all__' for t in node.targets):
-            used.update(element.s for element in ast.walk(node.value) if isinstance(element, ast.Str))
+            used.update(string_constants(node.value))
     found = []
     for node in ast.walk(tree):
         if not isinstance(node, (ast.Import, ast.ImportFrom)) or getattr(node, 'module', None) == '__future__':
@@ -359,5 +367,6 @@ def test_no_unused_import():
 
 def test_unused_import_check_reads_type_comments():
     source = ('import os\nimport json  # noqa: F401  (side effect)\nimport re\nfrom typing import List, Dict\n'
-              'from a import B as C\n\n\ndef f(x):\n    # type: (List[int]) -> None\n    return os.sep\n')
+              'from a import B as C\nfrom a import E\n__all__ = [\'E\']\n\n\ndef f(x):\n'
+              '    # type: (List[int]) -> None\n    return os.sep\n')
     assert unused_imports('m.py', source) == ['m.py:3 re', 'm.py:4 Dict', 'm.py:5 C']
