@@ -8,7 +8,6 @@ task(s) pending" say it, and SIGINT ends the node in time with every task in the
 ROS_HOME's log, whose path the log names.
 """
 import os
-import shutil
 import signal
 import tempfile
 import threading
