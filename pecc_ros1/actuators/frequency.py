@@ -10,7 +10,7 @@ alone. Restoring is still attempted at shutdown, since a write may have half-suc
 """
 import logging
 import threading
-from typing import Any, Dict, Optional
+from typing import Any, Callable, Dict, Optional
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError, CpuFreqPermissionError
 from pecc_ros1.hardware.nvpmodel import NvpModel, NvpModelCpuFreq, NvpModelError
@@ -57,10 +57,12 @@ def _advice(error):
 
 
 class FrequencyActuator(object):
-    def __init__(self, backend, kind, unavailable_reason=None):
-        # type: (Any, str, Optional[str]) -> None
+    def __init__(self, backend, kind, unavailable_reason=None, found=None, before_first_write=None):
+        # type: (Any, str, Optional[str], Any, Optional[Callable[[Any], None]]) -> None
         """backend: a CpuFreq or NvpModel (None for kind 'none' or when it could not be built:
-        unavailable_reason then says why, and the actuator reports a failure)."""
+        unavailable_reason then says why, and the actuator reports a failure). found: the snapshot a node
+        killed before its restore took at its first start (actuators.state): restored at start() and kept
+        as the one to restore. before_first_write(snapshot): called once, before the first write."""
         self.backend = backend
         self.kind = kind
         self._lock = threading.Lock()
@@ -72,6 +74,9 @@ class FrequencyActuator(object):
         self.restores = 0
         self.backend_status = None  # type: Optional[str]  # nvpmodel: mode, cores online, measured frequency
         self._touched = False  # a write was attempted since the last restore
+        self._found = found
+        self._before_first_write = before_first_write
+        self._persisted = found is not None
         self._worker = LatestRequestWorker('pecc-frequency', self._handle) if backend is not None else None
         if unavailable_reason:
             LOG.error('%s; frequency control is off, PECC uses the speed cap only', unavailable_reason)
@@ -81,6 +86,12 @@ class FrequencyActuator(object):
         # type: () -> None
         """Snapshot the settings to restore later; without one, nothing is ever written."""
         if self.backend is None:
+            return
+        if self._found is not None:
+            self._snapshot, self._touched = self._found, True
+            LOG.warning('frequency backend %s: restoring the settings a node that did not finish found at its '
+                        'first start: %r', self.kind, self._found)
+            self.request_restore()
             return
         try:
             self._snapshot = self.backend.snapshot()
@@ -163,6 +174,7 @@ class FrequencyActuator(object):
         # type: (float) -> None
         if not self.enabled:
             return
+        self._persist_before_first_write()
         self._touched = True
         try:
             applied_f_hz = self.backend.set_frequency(f_hz)
@@ -204,6 +216,17 @@ class FrequencyActuator(object):
             self.restores += 1
         LOG.info('CPU frequency settings found at start restored (%s)', self.kind)
         self._refresh_status()
+
+    def _persist_before_first_write(self):
+        # type: () -> None
+        if self._persisted or self._before_first_write is None:
+            return
+        self._persisted = True
+        try:
+            self._before_first_write(self._snapshot)
+        except Exception as error:  # the frequency is still set: a kill would lose the settings found
+            LOG.error('frequency backend %s: the settings found could not be kept on disk (%s); a kill before '
+                      'the restore would lose them', self.kind, error)
 
     def _disable(self, reason):
         # type: (str) -> None

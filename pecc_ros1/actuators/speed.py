@@ -70,10 +70,13 @@ def cap_values(cap_mps, originals):
 
 class SpeedActuator(object):
     def __init__(self, server_name, client_factory, connect_timeout_s=2.0, retry_min_s=0.5,
-                 retry_max_s=10.0, health_period_s=2.0):
-        # type: (str, Callable, float, float, float, float) -> None
+                 retry_max_s=10.0, health_period_s=2.0, found=None, before_first_write=None):
+        # type: (str, Callable, float, float, float, float, Optional[Dict[str, float]], Optional[Callable]) -> None
         """client_factory(server_name, timeout_s, config_callback) -> a link with configuration(),
-        update(changes), alive(timeout_s) and close(); it raises SpeedServerUnavailable."""
+        update(changes), alive(timeout_s) and close(); it raises SpeedServerUnavailable.
+        found: the values a node killed before its restore found at its first start (actuators.state): they
+        are the ones to restore, and they are written back as soon as the server is reached.
+        before_first_write(values found): called once, before the first write (to persist them)."""
         self.server_name = server_name
         self._factory = client_factory
         self.connect_timeout_s = float(connect_timeout_s)
@@ -106,6 +109,13 @@ class SpeedActuator(object):
         self._failing_since_s = None  # type: Optional[float]  # monotonic: since when DWA does not answer
         self.overrides = 0
         self.last_override = None  # type: Optional[Dict[str, float]]
+        self._before_first_write = before_first_write
+        self._persisted = found is not None
+        if found is not None:
+            self.originals = dict(found)
+            self._ever_wrote = True  # the server holds what the killed node left: restore at once
+            self._target = (_RESTORE, None)
+            self._synced = False
         self._thread = threading.Thread(target=self._run, name='pecc-speed')
         self._thread.daemon = True
 
@@ -397,6 +407,7 @@ class SpeedActuator(object):
             client = self._client
         result = current
         if changes:
+            self._persist_before_first_write()
             with self._cv:
                 self._ever_wrote = True  # even a call abandoned may land: restore at shutdown
             try:
@@ -424,6 +435,17 @@ class SpeedActuator(object):
         if changes:
             self._report_write(kind, cap_mps, changes, result, limited)
         return True
+
+    def _persist_before_first_write(self):
+        # type: () -> None
+        if self._persisted or self._before_first_write is None:
+            return
+        self._persisted = True
+        try:
+            self._before_first_write(dict(self.originals or {}))
+        except Exception as error:  # the cap is still written: PECC works, a kill would lose the values found
+            LOG.error('DWA server %s: the values found (%s) could not be kept on disk (%s); a kill before the '
+                      'restore would lose them', self.server_name, self._format(self.originals), error)
 
     def _report_write(self, kind, cap_mps, changes, result, limited):
         found = [self.originals[key] for key in CAP_KEYS if key in (self.originals or {})]

@@ -145,6 +145,7 @@ def start_pecc_node(params, wait=True):
 
 def node_params(tmp_dir, **overrides):
     params = {'profile': PROFILE_PATH, 'rails': RAILS, 'ledger_path': os.path.join(tmp_dir, 'ledger.jsonl'),
+              'state_path': os.path.join(tmp_dir, 'state.json'),
               'frequency_backend': 'none', 'control_rate_hz': 10.0, 'status_rate_hz': 5.0,
               'speed_timeout_s': 1.0, 'speed_retry_max_s': 1.0}
     params.update(overrides)

@@ -6,8 +6,11 @@ The tunables of cfg/PECC.cfg (mode, rd_des, budget, ...) are not here: dynamic_r
 the node at start and at run time.
 """
 import os
+import re
 from typing import List, Optional
+from urllib.parse import urlparse
 
+import rosgraph
 import rospkg
 import rospy
 
@@ -61,6 +64,7 @@ class PeccConfig(object):
         self.speed_limit_topic = '/latency_monitor/speed_cap_mps'
         self.plan_goal_tolerance_m = 1.0  # a plan is the task's when it ends this near the goal
         self.move_base_timeout_s = 5.0  # move_base's status silent this long during a task: it is gone
+        self.state_path = ''  # what the actuators found, kept until restored (actuators.state); '' = none
         self.cal_margin = 0.0
         # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
         self.make_plan_service = '/move_base/make_plan'
@@ -134,6 +138,7 @@ def _read_loop_parameters(config):
     # type: (PeccConfig) -> None
     default_ledger = os.path.join(rospkg.get_ros_home(), 'pecc_ledger.jsonl')
     config.ledger_path = params.get('ledger_path', default_ledger, check_text)
+    config.state_path = params.get('state_path', default_state_path(), check_text)
     problem = ledger_path_problem(config.ledger_path) if config.ledger_path else None
     if problem:
         raise ConfigError('~ledger_path %s: %s' % (config.ledger_path, problem))
@@ -163,6 +168,15 @@ def _read_fleet_parameters(config):
     config.tasks_per_charge = params.get('tasks_per_charge', 1.0, check_in_range, low=1.0, high=1e6,
                                          meaning='tasks sharing what the battery holds')
     config.battery_timeout_s = params.get('battery_timeout_s', 30.0, check_positive)
+
+
+def default_state_path():
+    # type: () -> str
+    """ROS_HOME/pecc_state_<master host>_<port>.json: one robot, one master, one file; and two graphs on
+    one machine (tests, each with its master) do not restore each other's values."""
+    uri = urlparse(rosgraph.get_master_uri())
+    tag = re.sub(r'[^A-Za-z0-9.-]', '_', '%s_%s' % (uri.hostname or 'localhost', uri.port or 11311))
+    return os.path.join(rospkg.get_ros_home(), 'pecc_state_%s.json' % tag)
 
 
 def load_profile(config):

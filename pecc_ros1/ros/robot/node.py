@@ -37,6 +37,7 @@ from std_msgs.msg import Float32, Float64
 
 from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
 from pecc_ros1.actuators.speed import SpeedActuator
+from pecc_ros1.actuators.state import StateFile, cpu_section, cpu_snapshot, dwa_section, dwa_values
 from pecc_ros1.cfg import PECCConfig
 from pecc_ros1.controller import TaskController
 from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
@@ -134,9 +135,14 @@ class PeccNode(object):
         self.battery = BatterySource(self, config)
         self.restore_at_task_end = False
         self.tracker = GoalTracker()
+        self.state = StateFile(config.state_path) if config.state_path else None
+        left = self._state_left = self._state_left_by_a_node_that_did_not_finish()
         self.speed = SpeedActuator(config.speed_server, DynamicReconfigureSpeedClient,
-                                   connect_timeout_s=config.speed_timeout_s, retry_max_s=config.speed_retry_max_s)
-        self.frequency = self._make_frequency_actuator()
+                                   connect_timeout_s=config.speed_timeout_s, retry_max_s=config.speed_retry_max_s,
+                                   found=dwa_values(left.get('dwa'), config.speed_server),
+                                   before_first_write=self._keep('dwa', lambda values: dwa_section(
+                                       config.speed_server, values)))
+        self.frequency = self._make_frequency_actuator(cpu_snapshot(left.get('cpu'), config.frequency_backend))
         # The power mode and cores against the profile's (hardware.platform); in /diagnostics too.
         self.platform_warnings = platform.startup_warnings(self.profile.comments, config.cpufreq_root,
                                                            config.nvpmodel_command, config.frequency_backend)
@@ -178,15 +184,36 @@ class PeccNode(object):
             rospy.logwarn('ledger %s: %d line(s) that are not task records moved to %s.bad' % (path, bad, path))
         return LedgerWriter(path)
 
-    def _make_frequency_actuator(self):
-        # type: () -> FrequencyActuator
+    def _state_left_by_a_node_that_did_not_finish(self):
+        # type: () -> Dict
+        left = self.state.load() if self.state is not None else {}
+        if left:
+            rospy.logwarn('state file %s: a node before this one did not restore what it changed (killed?); '
+                          'restoring what it found at its first start: %s', self.config.state_path,
+                          ', '.join('%s %s' % (name, section.get('values', section.get('found')))
+                                    for name, section in sorted(left.items()) if isinstance(section, dict)))
+        return left
+
+    def _keep(self, section, make):
+        """An actuator's before_first_write: the values it found, into the state file (None without one)."""
+        if self.state is None:
+            return None
+        kind = self.config.frequency_backend
+
+        def keep(found):
+            self.state.save(section, make(found) if section == 'dwa' else cpu_section(kind, found))
+        return keep
+
+    def _make_frequency_actuator(self, found=None):
+        # type: (object) -> FrequencyActuator
         config = self.config
         try:
             backend = make_frequency_backend(config.frequency_backend, config.cpufreq_root, config.cpufreq_method,
                                              config.nvpmodel_conf, config.nvpmodel_command, config.nvpmodel_modes)
         except FrequencyBackendError as error:
             return FrequencyActuator(None, config.frequency_backend, unavailable_reason=str(error))
-        return FrequencyActuator(backend, config.frequency_backend)
+        return FrequencyActuator(backend, config.frequency_backend, found=found,
+                                 before_first_write=self._keep('cpu', None))
 
     def _subscribe(self):
         config = self.config
@@ -551,8 +578,15 @@ class PeccNode(object):
             self.ledger.close(LEDGER_CLOSE_S, os.path.join(rospkg.get_log_dir(), 'pecc_ledger_unwritten.jsonl'))
         speed = self.speed.restore_outcome(self.speed.shutdown(self.config.shutdown_timeout_s))
         frequency = self.frequency.restore_outcome(self.frequency.shutdown(self.config.shutdown_timeout_s))
-        log = rospy.logwarn if 'NOT restored' in speed + frequency else rospy.loginfo
-        log('pecc_node shut down: DWA %s; CPU frequency %s', speed, frequency)
+        # Nothing left to restore unless a restore failed, or the backend a state file's CPU section is for
+        # could not be built this time.
+        complete = not any(outcome.startswith('NOT restored') for outcome in (speed, frequency)) and not (
+            'cpu' in self._state_left and frequency.startswith('not available'))
+        if self.state is not None and complete:
+            self.state.remove()  # everything is as found: nothing to restore at the next start
+        log = rospy.logwarn if not complete else rospy.loginfo
+        log('pecc_node shut down: DWA %s; CPU frequency %s%s', speed, frequency,
+            '' if complete or self.state is None else '; %s kept for the next start' % self.config.state_path)
 
 
 def main():
