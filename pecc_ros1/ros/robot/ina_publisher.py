@@ -24,9 +24,11 @@ ROS API
                                          The name <ina260_rail>_REGEN (MOTORS_REGEN) adds the power the
                                          INA260 sees flowing back while braking (W >= 0; docs/rails.md)
     ~discovery_timeout_s (float, 0.0)    keep looking for the sensors this long at start-up [s]
+    ~max_rail_w          (float, 1000.0) a reading outside [0, this] W is not a measurement: dropped, counted
 
-Reading is done by pecc_ros1.hardware.ina; this node only maps readers to topics. A bad read is
-counted and logged (throttled) and the node keeps going; no sensor, or a requested rail missing, at
+Reading is done by pecc_ros1.hardware.ina; this node only maps readers to topics. Every read has a
+deadline (ros.robot.rail_sampler: a sensor file that blocks stops no other rail, and is logged). A bad
+read is counted and logged (throttled) and the node keeps going; no sensor, or a requested rail missing, at
 start-up (after ~discovery_timeout_s) is a fatal error.
 """
 import re
@@ -42,6 +44,7 @@ from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, InaError, o
 from pecc_ros1.param_checks import ConfigError, check_int, check_non_negative, check_positive, check_text
 from pecc_ros1.param_checks import parse_rails as parse_rail_specs
 from pecc_ros1.ros import params
+from pecc_ros1.ros.robot.rail_sampler import DeadlineSampler
 from pecc_ros1.ros.rosconsole import route_core_logging
 
 NODE_NAME = 'ina_publisher'
@@ -191,6 +194,7 @@ def _read_settings():
         'rate_hz': params.get('rate_hz', 50.0, check_positive),
         'rails': parse_rails(rails_param),
         'discovery_timeout_s': params.get('discovery_timeout_s', 0.0, check_non_negative),
+        'max_rail_w': params.get('max_rail_w', 1000.0, check_positive),
     }
 
 
@@ -203,7 +207,9 @@ def main(argv=None):
         ina260_rail, rails, rate_hz = settings['ina260_rail'], settings['rails'], settings['rate_hz']
         reader = _open_reader(settings['sysfs_root'], rails, settings['i2c_bus'], settings['ina260_address'],
                               ina260_rail, settings['discovery_timeout_s'], rate_hz)
-        node = InaPublisher(reader)
+        # Every read bounded (one blocking sensor file stops no other rail), readings out of range dropped.
+        sampler = DeadlineSampler(reader, max_rail_w=settings['max_rail_w'])
+        node = InaPublisher(sampler)
     except (ValueError, InaError) as error:  # ConfigError among them
         rospy.logfatal('%s: %s' % (rospy.get_name(), error))
         return 1
@@ -222,7 +228,8 @@ def main(argv=None):
     except rospy.ROSInterruptException:
         pass
     finally:
-        reader.close()
+        sampler.close()
     if node.bad_reads:
-        rospy.loginfo('%s: %d bad reads in %d cycles' % (rospy.get_name(), node.bad_reads, node.steps))
+        rospy.loginfo('%s: %d bad reads in %d cycles (%d stuck, %d out of range)' % (
+            rospy.get_name(), node.bad_reads, node.steps, sampler.stuck_reads, sampler.out_of_range))
     return 0
