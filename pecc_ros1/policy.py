@@ -18,6 +18,7 @@ from typing import List, Optional
 
 import numpy as np
 
+from pecc_ros1 import calibration
 from pecc_ros1.calibration import PlanGrowth, RouteEnergyModel
 from pecc_ros1.decide import Decision, budget_j_per_m, choose_ee, choose_fixed, choose_pecc
 from pecc_ros1.profile import Profile
@@ -164,10 +165,15 @@ class PeccDeltaPolicy(Pecc0Policy):
     def update(self, state):
         if self.current is None:
             return self.start(state)
-        if state.now_s - self._last_decision_s < self.settings.delta_s or not state.usable:
+        if state.now_s - self._last_decision_s < self.period_s() or not state.usable:
             return None
         self._last_decision_s = state.now_s
         return self._redecide(state)
+
+    def period_s(self):
+        # type: () -> float
+        """Seconds between two decisions."""
+        return self.settings.delta_s
 
     def _redecide(self, state):
         # type: (ControlState) -> Optional[Decision]
@@ -190,14 +196,24 @@ class CalibratedPolicy(PeccDeltaPolicy):
       the pair in force the time per metre tau_i and the J/m e_i of every pair on this route;
     - calibration.PlanGrowth learns how often and by how much replans lengthen the path.
 
-    Every delta_s, and at once when a replan has made the path longer by more than REPLAN_TRIGGER_M,
-    it decides: the planning budget per metre is
+    Every min(delta_s, PERIOD_S), and at once when a replan has made the path longer by more than
+    REPLAN_TRIGGER_M, it decides: the planning budget per metre is
 
-        E_bpm = (E_avail - cal_margin x E_b) / (d_r + expected detour metres + TAIL_Z x their spread)
+        E_bpm = (E_avail + (BUDGET_AIM - cal_margin) x E_b)
+                / (d_r + expected detour metres + TAIL_Z x their spread)
 
     and the pair is the RD-feasible one with the least predicted time per metre tau_i among those with
-    e_i <= E_bpm (equal tau: the cheaper, then the higher f); when none fits, the one with the least
-    e_i. This is PECC's problem (Eq. 1-7) with its time terms replaced by the learnt travel time: the
+    e_i x slack <= E_bpm (equal tau: the cheaper, then the higher f) that also leave room to fall back:
+    driven for the next FALLBACK_HORIZON_M and then the cheapest pair e_min over d_r x (1 +
+    FALLBACK_EXTRA) - FALLBACK_HORIZON_M + the expected detour metres, the energy stays within
+    E_avail + BUDGET_AIM x E_b. slack = 1 + MODEL_SLACK x SLACK_SPAN_M / (SLACK_SPAN_M + metres
+    learnt) covers the model's error while it has learnt little. When none fits, the one with the least
+    e_i. BUDGET_AIM > 0 plans slightly past the budget because the last metres (the slow approach to
+    the goal) cost less than the model's J/m; the fallback guards the runs where a late detour would
+    leave too little for even the cheapest pair, without holding back where the budget is ample.
+    The class constants are tuned with bench/tune_pecc_cal.py (docs/results-pecc-cal.md).
+
+    This is PECC's problem (Eq. 1-7) with its time terms replaced by the learnt travel time: the
     paper's normalised f and s_max terms would also buy CPU frequency that does not make the robot
     faster once RD_des is met. The Decision's objective is tau_i / (fastest RD-feasible tau) - 1 plus
     omega x epsilon; its j_per_m is e_i and its budget_j_per_m the planning E_bpm above.
@@ -211,11 +227,26 @@ class CalibratedPolicy(PeccDeltaPolicy):
     name = 'pecc_cal'
     TAIL_Z = 0.75            # reserve for this many standard deviations more detours than expected
     REPLAN_TRIGGER_M = 1.0   # a path this much longer than at the last decision: decide now
+    # The priors of the learnt models (calibration.py): what is assumed before the route has shown it.
+    PRIOR_DETOURS = calibration.PRIOR_DETOURS
+    PRIOR_DETOUR_SPAN_M = calibration.PRIOR_DETOUR_SPAN_M
+    PRIOR_DETOUR_M = calibration.PRIOR_DETOUR_M
+    PRIOR_DISTANCE_M = calibration.PRIOR_DISTANCE_M
+    PRIOR_TIME_S = calibration.PRIOR_TIME_S
+    PERIOD_S = 2.5           # decide at least this often, even if delta_s is longer
+    BUDGET_AIM = 0.01        # plan to spend this fraction of E_b more than E_b (the last metres cost less)
+    MODEL_SLACK = 0.0        # e_i x (1 + this x SLACK_SPAN_M / (SLACK_SPAN_M + metres learnt)) must fit
+    SLACK_SPAN_M = 20.0
+    FALLBACK_EXTRA = 0.1     # > 0: a pair must also leave room to finish at the cheapest pair on a path
+    FALLBACK_HORIZON_M = 10.0  # this fraction longer, from this many metres ahead (_fallback_fits)
+    TUNABLES = ('TAIL_Z', 'REPLAN_TRIGGER_M', 'PRIOR_DETOURS', 'PRIOR_DETOUR_SPAN_M', 'PRIOR_DETOUR_M',
+                'PRIOR_DISTANCE_M', 'PRIOR_TIME_S', 'PERIOD_S', 'BUDGET_AIM', 'MODEL_SLACK', 'SLACK_SPAN_M',
+                'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M')
 
     def __init__(self, profile, settings):
         PeccDeltaPolicy.__init__(self, profile, settings)
-        self.model = RouteEnergyModel(profile)
-        self.growth = PlanGrowth()
+        self.model = RouteEnergyModel(profile, prior_distance_m=self.PRIOR_DISTANCE_M, prior_time_s=self.PRIOR_TIME_S)
+        self.growth = PlanGrowth(self.PRIOR_DETOURS, self.PRIOR_DETOUR_SPAN_M, self.PRIOR_DETOUR_M)
         self._decided_length_m = None  # type: Optional[float]  # travelled + d_r at the last decision
         self._time_per_m = None  # type: Optional[np.ndarray]  # the model's tau_i at the last choice
         self._j_per_m = None  # type: Optional[np.ndarray]  # the model's e_i at the last choice
@@ -240,6 +271,10 @@ class CalibratedPolicy(PeccDeltaPolicy):
             self._decided_length_m = state.travelled_m + state.remaining_distance_m
         return decision
 
+    def period_s(self):
+        # type: () -> float
+        return min(self.settings.delta_s, self.PERIOD_S)
+
     def _path_grew(self, state):
         # type: (ControlState) -> bool
         """A replan made the path longer since the last decision (an obstacle the map did not have)."""
@@ -250,12 +285,25 @@ class CalibratedPolicy(PeccDeltaPolicy):
         # type: (ControlState) -> float
         """E_bpm over the path still expected, detour reserve included (class doc)."""
         remaining_m = state.remaining_distance_m
-        available_j = state.energy_available_j - self.settings.cal_margin * state.budget_j
+        available_j = state.energy_available_j + (self.BUDGET_AIM - self.settings.cal_margin) * state.budget_j
         if remaining_m <= 0.0:
             return budget_j_per_m(available_j, remaining_m)
         path_m = (remaining_m + self.growth.expected_extra_m(remaining_m)
                   + self.growth.tail_reserve_m(remaining_m, self.TAIL_Z))
         return budget_j_per_m(available_j, path_m)
+
+    def _fallback_fits(self, state, per_metre, feasible):
+        # type: (ControlState, np.ndarray, np.ndarray) -> np.ndarray
+        """Per feasible pair: driven for the next FALLBACK_HORIZON_M, then the cheapest pair for the
+        rest, made longer by FALLBACK_EXTRA x d_r beyond the expected detours, stays in budget."""
+        remaining_m = state.remaining_distance_m
+        if not self.FALLBACK_EXTRA > 0.0 or remaining_m <= 0.0:
+            return np.ones(feasible.size, dtype=bool)
+        horizon_m = min(remaining_m, self.FALLBACK_HORIZON_M)
+        rest_m = remaining_m * (1.0 + self.FALLBACK_EXTRA) - horizon_m + self.growth.expected_extra_m(remaining_m)
+        available_j = state.energy_available_j + (self.BUDGET_AIM - self.settings.cal_margin) * state.budget_j
+        cheapest = float(per_metre[feasible].min())
+        return per_metre[feasible] * horizon_m + cheapest * rest_m <= available_j
 
     def _choose(self, state, j_per_m=None):
         time_per_m = self._time_per_m = self.model.time_per_m()
@@ -266,7 +314,9 @@ class CalibratedPolicy(PeccDeltaPolicy):
             # No pair meets RD_des: PECC's own rule (the smallest-RD pair, flagged rd_feasible False).
             return choose_pecc(self.profile, self.settings.rd_des_m, ebpm, self.settings.omega,
                                self.settings.solver, j_per_m=per_metre)
-        fits = feasible[per_metre[feasible] <= max(ebpm, 0.0)]
+        slack = 1.0 + self.MODEL_SLACK * self.SLACK_SPAN_M / (self.SLACK_SPAN_M + self.model.distance_m)
+        fits = feasible[(per_metre[feasible] * slack <= max(ebpm, 0.0))
+                        & self._fallback_fits(state, per_metre * slack, feasible)]
         if fits.size:
             # The fastest pair that fits; equal speed: the cheaper, then the higher f (smaller RD).
             order = np.lexsort((-self.profile.pair_f_hz[fits], per_metre[fits], time_per_m[fits]))

@@ -284,6 +284,43 @@ def world_markdown(result, plot_link=None):
     return lines
 
 
+TUNING_RELATIVE = os.path.join('config', 'pecc_cal_tuning.yaml')
+
+
+def tuning_record(path=None):
+    # type: (Optional[str]) -> Optional[Dict]
+    """config/pecc_cal_tuning.yaml: how PECC-cal's constants were tuned (None when it is missing)."""
+    import yaml
+    path = path or os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))),
+                                TUNING_RELATIVE)
+    if not os.path.isfile(path):
+        return None
+    with io.open(path, encoding='utf-8') as stream:
+        return yaml.safe_load(stream)
+
+
+def tuning_markdown(spec, record=None):
+    # type: (object, Optional[Dict]) -> List[str]
+    """PECC-cal's tuning: method, search space, chosen values, the seeds tuned on and this grid's seeds
+    (flagged when they overlap: figures on tuning seeds are not a test)."""
+    record = tuning_record() if record is None else record
+    if not record:
+        return []
+    tuned = [int(seed) for seed in record['tuning_grid']['seeds']]
+    overlap = sorted(set(tuned) & set(spec.seed_list))
+    lines = ['## PECC-cal tuning', '',
+             'Method: %s. Tuned on seeds %d..%d (%s); this report\'s seeds: %d..%d, %s.' % (
+                 record['method'], min(tuned), max(tuned), record['tuning_grid']['setups'], spec.seed_list[0],
+                 spec.seed_list[-1], '**overlapping the tuning seeds %s**' % overlap if overlap
+                 else 'none of them tuned on'), '',
+             '| constant | search space | chosen |', '|---|---|---|']
+    for name, values in record['search_space'].items():
+        lines.append('| %s | %s | %s |' % (name, ', '.join('%g' % v for v in values), '%g' % record['chosen'][name]))
+    if record.get('command'):
+        lines += ['', 'Command: `%s`' % record['command']]
+    return lines
+
+
 def write_outputs(results, out_dir, plots=True, through_ros=None):
     # type: (Dict[str, object], str, bool, Optional[Dict]) -> List[str]
     """One world: report.write_outputs into out_dir, report.md with a world section. Several: each
@@ -310,6 +347,9 @@ def _write_world(report, result, out_dir, plots, through_ros):
     plot_paths = [write_oracle_plot(result, os.path.join(out_dir, ORACLE_PLOT))] if plots else []
     section = ['## World %s' % (result.world or NOMINAL), ''] + world_markdown(
         result, ORACLE_PLOT if plots else None)
+    tuning = tuning_markdown(result.spec)
+    if tuning:
+        section += [''] + tuning
     return report.write_outputs(result, out_dir, plots=plots, through_ros=through_ros,
                                 extra_sections=section) + plot_paths
 
@@ -349,6 +389,9 @@ def _write_worlds_report(report, results, path, plots):
              '|---|---|---|---|---|']
     for name, result in results.items():
         lines.append('| %s | %s |' % (name, ' | '.join(_cal_figures(result))))
+    tuning = tuning_markdown(spec)
+    if tuning:
+        lines += [''] + tuning
     for name, result in results.items():
         lines += ['', '## World %s' % name, '', '[full report](%s/%s)' % (name, report.REPORT_MD), '']
         lines += report.summary_markdown(result) + [''] + report.targets_markdown(result) + ['']

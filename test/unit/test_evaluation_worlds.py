@@ -154,3 +154,23 @@ def test_a_fake_backend_cannot_take_worlds(tmp_path):
     code = cli.main(['--out', str(tmp_path), '--profile', str(profile), '--routes', 'A', '--seeds', '1',
                      '--sim-param', 'mass_kg=30', '--quiet', '--jobs', '1'], backend=FakeBackend())
     assert code == 2
+
+
+def test_the_tuning_section_names_the_seeds_and_flags_an_overlap():
+    record = {'method': 'grid search', 'tuning_grid': {'seeds': [100, 101, 102], 'setups': 'PT x 0.5 x 1.0'},
+              'search_space': {'TAIL_Z': [0.25, 0.75]}, 'chosen': {'TAIL_Z': 0.25}, 'command': 'tune'}
+    apart = worlds.tuning_markdown(grid.GridSpec(seeds=5), record)
+    assert 'Tuned on seeds 100..102' in ' '.join(apart) and 'none of them tuned on' in ' '.join(apart)
+    assert '| TAIL_Z | 0.25, 0.75 | 0.25 |' in apart
+    overlapping = worlds.tuning_markdown(grid.GridSpec(seeds=5, seed_offset=99), record)
+    assert '**overlapping the tuning seeds [100, 101, 102]**' in ' '.join(overlapping)
+    assert worlds.tuning_markdown(grid.GridSpec(seeds=5), {}) == []
+
+
+def test_the_shipped_tuning_record_lists_every_tuned_constant():
+    from pecc_ros1.policy import CalibratedPolicy
+    record = worlds.tuning_record()
+    assert record is not None
+    for name, value in record['chosen'].items():
+        assert getattr(CalibratedPolicy, name) == value, name
+        assert value in record['search_space'][name]

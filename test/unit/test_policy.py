@@ -81,17 +81,22 @@ def cal_ticks(policy, start_s, seconds, speed_mps, power_w, budget_j, consumed_j
     return decisions
 
 
-def test_pecc_cal_reserves_energy_for_detours_it_has_not_seen(xavier_profile):
+def test_pecc_cal_reserves_energy_for_detours_it_has_not_seen(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'BUDGET_AIM', 0.0)
     policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
     first = policy.update(state(0, budget_j=3000.0, remaining_m=100.0))
     assert first.budget_j_per_m < 3000.0 / 100.0  # the plan is expected to grow
     assert first.j_per_m <= first.budget_j_per_m
-    delta = make_policy(xavier_profile, Settings(mode='pecc_delta', rd_des_m=0.8)).update(
-        state(0, budget_j=3000.0, remaining_m=100.0))
-    assert first.s_max_mps <= delta.s_max_mps
+    # More detours expected before any is seen: a larger reserve.
+    monkeypatch.setattr(CalibratedPolicy, 'PRIOR_DETOURS', 4.0 * CalibratedPolicy.PRIOR_DETOURS)
+    wary = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    assert wary.update(state(0, budget_j=3000.0, remaining_m=100.0)).budget_j_per_m < first.budget_j_per_m
 
 
-def test_pecc_cal_learns_the_measured_power(xavier_profile):
+def test_pecc_cal_learns_the_measured_power(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'PERIOD_S', 10.0)
     settings = Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=10.0, cal_hysteresis=0.0)
     policy = make_policy(xavier_profile, settings)
     first = policy.update(state(0, budget_j=4000.0, remaining_m=100.0))
@@ -122,7 +127,9 @@ def test_pecc_cal_hysteresis_keeps_a_fitting_pair(xavier_profile, hysteresis, ex
     assert changed is not None and changed.j_per_m < previous.j_per_m
 
 
-def test_pecc_cal_decides_at_once_when_a_replan_lengthens_the_path(xavier_profile):
+def test_pecc_cal_decides_at_once_when_a_replan_lengthens_the_path(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'PERIOD_S', 10.0)
     settings = Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=10.0, cal_hysteresis=0.0)
     for mode, expect_early in (('pecc_cal', True), ('pecc_delta', False)):
         policy = make_policy(xavier_profile, settings.copy(mode=mode))
@@ -153,3 +160,61 @@ def test_state_usable():
     assert state(0).usable
     assert not state(0, remaining_m=None).usable
     assert not ControlState(0, math.inf, 0, 10, 0).usable
+
+
+def test_pecc_cal_decides_every_period_s_even_with_a_longer_delta(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'PERIOD_S', 2.0)
+    settings = Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=10.0, cal_hysteresis=0.0)
+    for mode, period_s in (('pecc_cal', 2.0), ('pecc_delta', 10.0)):
+        policy = make_policy(xavier_profile, settings.copy(mode=mode))
+        first = policy.update(state(0, budget_j=3000.0, remaining_m=100.0))
+        assert policy.period_s() == period_s
+        # The robot draws twice the predicted power: the first pair soon no longer fits.
+        decisions = cal_ticks(policy, 0.0, 9.0, first.s_max_mps, 2.0 * first.power_w, 3000.0, 0.0, 100.0, 0.0)
+        assert bool(decisions) == (mode == 'pecc_cal')
+        if decisions:
+            assert decisions[0][0] == pytest.approx(2.0) and decisions[0][1].j_per_m < 2.0 * first.j_per_m
+
+
+def test_pecc_cal_budget_aim_plans_with_more_than_the_budget(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    monkeypatch.setattr(CalibratedPolicy, 'BUDGET_AIM', 0.0)
+    plain = policy.planning_budget_j_per_m(state(0, budget_j=3000.0, consumed_j=1000.0, remaining_m=50.0))
+    monkeypatch.setattr(CalibratedPolicy, 'BUDGET_AIM', 0.02)
+    aimed = policy.planning_budget_j_per_m(state(0, budget_j=3000.0, consumed_j=1000.0, remaining_m=50.0))
+    assert aimed == pytest.approx(plain * (2000.0 + 60.0) / 2000.0)
+
+
+def _fallback_pick(profile, budget_j, extra):
+    """PECC-cal's first pair at budget_j over 100 m with FALLBACK_EXTRA = extra (20 m horizon), and
+    whether that pair could fall back to the cheapest one: (decision, fits, policy)."""
+    from pecc_ros1.policy import CalibratedPolicy
+    CalibratedPolicy.FALLBACK_EXTRA, CalibratedPolicy.FALLBACK_HORIZON_M = extra, 20.0
+    policy = make_policy(profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    decision = policy.update(state(0, budget_j=budget_j, remaining_m=100.0))
+    cheapest = policy._j_per_m[profile.pair_rd_m <= 0.8].min()
+    rest_m = 100.0 * 1.3 - 20.0 + policy.growth.expected_extra_m(100.0)
+    available_j = budget_j * (1.0 + CalibratedPolicy.BUDGET_AIM)
+    return decision, decision.j_per_m * 20.0 + cheapest * rest_m <= available_j, policy
+
+
+def test_pecc_cal_keeps_room_to_fall_back_to_the_cheapest_pair(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'FALLBACK_EXTRA', CalibratedPolicy.FALLBACK_EXTRA)
+    monkeypatch.setattr(CalibratedPolicy, 'FALLBACK_HORIZON_M', CalibratedPolicy.FALLBACK_HORIZON_M)
+    bound = ample = 0
+    for budget_j in range(3000, 7001, 20):
+        free, free_fits, _ = _fallback_pick(xavier_profile, float(budget_j), 0.0)
+        guarded, guarded_fits, policy = _fallback_pick(xavier_profile, float(budget_j), 0.3)
+        if guarded.j_per_m == policy._j_per_m[xavier_profile.pair_rd_m <= 0.8].min():
+            continue  # nothing fits both: the cheapest pair
+        assert guarded_fits  # a pair is only taken if it leaves room to fall back
+        if free_fits:
+            ample += 1
+            assert guarded.pair_index == free.pair_index  # where the budget is ample, nothing changes
+        else:
+            bound += 1
+            assert guarded.j_per_m < free.j_per_m
+    assert bound >= 3 and ample >= 3

@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Grid search over PECC-cal's tunable constants on named seeds: each setting's figures against the targets.
+
+    .venv/bin/python bench/tune_pecc_cal.py --seeds 8 --seed-offset 100 --jobs 2 \
+        --search TAIL_Z=0.25,0.75 --search PRIOR_DETOURS=0.25,0.5 [--cache /tmp/tune.pickle] [--csv out.csv]
+
+EE's runs, the budgets and the oracle's candidate runs do not depend on PECC-cal: they are run once (and
+kept in --cache), then only PECC-cal's runs are repeated for every combination of the --search values
+(NAME=v1,v2,...; NAME one of CalibratedPolicy.TUNABLES). Printed per setting, over the runs whose budget
+is feasible: mean EBU, overrun rate (EBU > 1.02), the largest EBU, mean time / oracle, and over the runs
+where the fastest RD-feasible pair fitted the budget in hindsight, how often PECC-cal started with it
+and its mean time / that pair's. Sorted: settings that meet the overrun and max-EBU targets first, then
+by time / oracle, then by EBU. Tune here on seeds that the reports do not use.
+"""
+import argparse
+import collections
+import csv
+import io
+import itertools
+import math
+import os
+import pickle
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
+from pecc_ros1.evaluation import grid, metrics  # noqa: E402
+from pecc_ros1.evaluation.backend import SimBackend  # noqa: E402
+from pecc_ros1.evaluation.cli import default_profile_path  # noqa: E402
+from pecc_ros1.policy import CalibratedPolicy  # noqa: E402
+from pecc_ros1.profile import Profile  # noqa: E402
+
+WORLD = 'nominal'
+
+
+def _cal_unit(item):
+    """In a worker: PECC-cal's run of one unit with the setting's constants."""
+    setting, unit = item
+    for name, value in setting.items():
+        setattr(CalibratedPolicy, name, value)
+    return grid._controller_unit(unit)
+
+
+def _setup(spec, executor, cache):
+    if cache and os.path.isfile(cache):
+        with open(cache, 'rb') as stream:
+            stored = pickle.load(stream)
+        if stored['spec'] == spec.as_dict():
+            return stored['ee_runs'], stored['oracle_runs']
+    units = [(WORLD, route, rd, seed) for route in spec.routes for rd in spec.rd_des_m for seed in spec.seed_list]
+    results = executor.map(grid._setup_unit, units)
+    ee_runs = dict((unit[1:], ee) for unit, ee, _ in results)
+    oracle_runs = dict((unit[1:], runs) for unit, _, runs in results)
+    if cache:
+        with open(cache, 'wb') as stream:
+            pickle.dump({'spec': spec.as_dict(), 'ee_runs': ee_runs, 'oracle_runs': oracle_runs}, stream)
+    return ee_runs, oracle_runs
+
+
+def _budgets(spec, ee_runs):
+    energy = collections.OrderedDict()
+    for (route, rd, _seed), run in sorted(ee_runs.items()):
+        energy.setdefault((route, rd), []).append(run.energy_j)
+    return metrics.budgets_from_ee(energy, spec.budget_factors)
+
+
+def evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets):
+    units = [(WORLD, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
+             for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels for seed in spec.seed_list]
+    results = executor.map(_cal_unit, [(setting, unit) for unit in units])
+    runs = dict(((route, rd, level, seed, mode), run) for (_w, route, rd, level, _b, seed, mode), run in results)
+    rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, runs) if row['mode'] == 'pecc_cal']
+    result = figures(rows, oracle_runs)
+    result.rows = rows
+    return result
+
+
+class Figures(collections.OrderedDict):
+    """figures() with the rows they come from (.rows)."""
+    rows = ()
+
+
+def figures(rows, oracle_runs):
+    """The targets' figures of PECC-cal's rows (module doc)."""
+    feasible = [row for row in rows if row['feasible']]
+    fastest_fits = []
+    for row in feasible:
+        candidates = [run for run in oracle_runs[(row['route'], row['rd_des_m'], row['seed'])] if run.succeeded]
+        fastest = min(candidates, key=lambda run: (run.duration_s, run.energy_j))
+        if fastest.energy_j <= row['budget_j']:
+            fastest_fits.append((row, fastest))
+    started_fastest = [row for row, pair in fastest_fits
+                       if (row['first_f_hz'], row['first_s_max_mps']) == (pair.f_hz, pair.s_max_mps)]
+    ebus = [row['ebu'] for row in feasible]
+    return Figures([
+        ('feasible_runs', len(feasible)),
+        ('mean_ebu_feasible', metrics.mean(ebus)),
+        ('overrun_rate_feasible', metrics.mean(1.0 if row['overrun'] else 0.0 for row in feasible)),
+        ('max_ebu_feasible', max(ebus) if ebus else math.nan),
+        ('runs_above_1_05', sum(1 for value in ebus if value > 1.05)),
+        ('mean_time_ratio_oracle', metrics.mean(row['oracle_time_ratio'] for row in feasible)),
+        ('fastest_fits_runs', len(fastest_fits)),
+        ('started_fastest_rate', len(started_fastest) / float(len(fastest_fits)) if fastest_fits else math.nan),
+        ('time_ratio_fastest', metrics.mean(row['duration_s'] / pair.duration_s for row, pair in fastest_fits)),
+        ('mean_ebu_all', metrics.mean(row['ebu'] for row in rows)),
+    ])
+
+
+def meets(result):
+    return (result['overrun_rate_feasible'] <= metrics.TARGET_OVERRUN_RATE and result['runs_above_1_05'] == 0,
+            result['mean_ebu_feasible'] >= 0.98 and result['mean_time_ratio_oracle'] <= 1.0)
+
+
+def parse_search(texts):
+    space = collections.OrderedDict()
+    for text in texts:
+        name, _, values = text.partition('=')
+        if name not in CalibratedPolicy.TUNABLES:
+            raise SystemExit('--search %s: not one of %s' % (name, ', '.join(CalibratedPolicy.TUNABLES)))
+        space[name] = [float(value) for value in values.split(',') if value]
+    return space
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    parser.add_argument('--routes', default='PT,QU,RS')
+    parser.add_argument('--rd-des', default='0.25,0.5,0.75')
+    parser.add_argument('--budget-factors', default='1.0,1.15,1.3')
+    parser.add_argument('--seeds', type=int, default=8)
+    parser.add_argument('--seed-offset', type=int, default=100)
+    parser.add_argument('--jobs', type=int, default=2)
+    parser.add_argument('--search', action='append', default=[], metavar='NAME=v1,v2,...')
+    parser.add_argument('--cache', help='pickle of EE and the oracle runs for this grid (reused when it matches)')
+    parser.add_argument('--csv', help='also write every setting and its figures here')
+    parser.add_argument('--rows', help="write the last setting's PECC-cal runs (runs.csv columns) here")
+    args = parser.parse_args(argv)
+    spec = grid.GridSpec(routes=args.routes.split(','), rd_des_m=[float(v) for v in args.rd_des.split(',')],
+                         budget_factors=[float(v) for v in args.budget_factors.split(',')], seeds=args.seeds,
+                         seed_offset=args.seed_offset, controllers=('pecc_cal',))
+    space = parse_search(args.search)
+    profile = Profile.from_csv(default_profile_path())
+    defaults = dict((name, getattr(CalibratedPolicy, name)) for name in CalibratedPolicy.TUNABLES)
+    print('grid %s; defaults %s' % (spec.as_dict(), defaults))
+    table = []
+    with grid.LocalExecutor(args.jobs, grid._init_worker, (profile, {WORLD: SimBackend()}, spec)) as executor:
+        started = time.time()
+        ee_runs, oracle_runs = _setup(spec, executor, args.cache)
+        budgets = _budgets(spec, ee_runs)
+        print('EE and oracle: %.0f s' % (time.time() - started))
+        for values in itertools.product(*space.values()) if space else [()]:
+            setting = dict(defaults)
+            setting.update(zip(space.keys(), values))
+            started = time.time()
+            result = evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets)
+            table.append((setting, result))
+            print('%s  %s  (%.0f s)' % (_short(setting, space), _line(result), time.time() - started))
+            sys.stdout.flush()
+    print('\nranked:')
+    for setting, result in sorted(table, key=lambda item: (not all(meets(item[1])[:1]),
+                                                           round(item[1]['mean_time_ratio_oracle'], 4),
+                                                           -item[1]['mean_ebu_feasible'])):
+        print('%s  %s  meets %s' % (_short(setting, space), _line(result), meets(result)))
+    if args.csv:
+        _write_csv(args.csv, table)
+    if args.rows:
+        from pecc_ros1.evaluation.report import write_runs_csv
+        write_runs_csv(table[-1][1].rows, args.rows)
+    return 0
+
+
+def _short(setting, space):
+    return ' '.join('%s=%g' % (name, setting[name]) for name in (space or setting))
+
+
+def _line(result):
+    return ('EBU %.4f  overrun %.2f %%  max %.3f  >1.05: %d  t/oracle %.4f  start-fastest %.2f (%d)  t/fastest %.4f'
+            % (result['mean_ebu_feasible'], 100 * result['overrun_rate_feasible'], result['max_ebu_feasible'],
+               result['runs_above_1_05'], result['mean_time_ratio_oracle'], result['started_fastest_rate'],
+               result['fastest_fits_runs'], result['time_ratio_fastest']))
+
+
+def _write_csv(path, table):
+    with io.open(path, 'w', encoding='utf-8', newline='') as stream:
+        writer = None
+        for setting, result in table:
+            row = collections.OrderedDict(list(setting.items()) + list(result.items()))
+            if writer is None:
+                writer = csv.DictWriter(stream, fieldnames=list(row))
+                writer.writeheader()
+            writer.writerow(row)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
