@@ -422,3 +422,28 @@ def test_shutdown_on_a_frozen_server_ends_in_time_and_says_not_restored(make):
     assert time.monotonic() - started < 2.0
     assert not done and actuator.restore_outcome(done).startswith('NOT restored (')
     server.thawed.set()
+
+
+def test_the_speed_actuator_keeps_what_it_found_before_its_first_write(make):
+    kept = []
+    server = FakeDwa()
+    actuator = make(server, before_first_write=kept.append)
+    wait_until(lambda: actuator.state()['connected'])
+    assert kept == [], 'nothing written, nothing kept'
+    actuator.request_cap(0.3)
+    assert actuator.wait_synced(2.0)
+    actuator.request_cap(0.4)
+    assert actuator.wait_synced(2.0)
+    assert kept == [{'max_vel_x': 0.55, 'max_vel_trans': 0.55, 'min_vel_x': 0.0, 'min_vel_trans': 0.1}]
+
+
+def test_values_found_by_a_killed_node_are_restored_at_once_and_at_shutdown(make):
+    server = FakeDwa(dict(max_vel_x=0.3, max_vel_trans=0.3, min_vel_x=0.0, min_vel_trans=0.1))  # its leftover
+    found = {'max_vel_x': 0.55, 'max_vel_trans': 0.55, 'min_vel_x': 0.0, 'min_vel_trans': 0.1}
+    actuator = make(server, found=found)
+    assert actuator.wait_synced(2.0)
+    assert speeds(server.config) == (0.55, 0.55, 0.0, 0.1), 'restored as soon as the server was reached'
+    actuator.request_cap(0.2)
+    assert actuator.wait_synced(2.0)
+    done = actuator.shutdown(1.0)
+    assert actuator.restore_outcome(done) == 'restored' and speeds(server.config)[:2] == (0.55, 0.55)
