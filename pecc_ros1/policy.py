@@ -330,10 +330,11 @@ class CalibratedPolicy(PeccDeltaPolicy):
     def _decision(self, index, ebpm, fastest_time_per_m):
         # type: (int, float, float) -> Decision
         """The Decision record of pair index (objective: see the class doc)."""
-        profile = self.profile
-        per_metre = float(self._j_per_m[index])
+        profile, j_per_m, time_per_m = self.profile, self._j_per_m, self._time_per_m
+        assert j_per_m is not None and time_per_m is not None, 'a decision before the pairs were priced'
+        per_metre = float(j_per_m[index])
         epsilon = max(0.0, per_metre - max(ebpm, 0.0))
-        objective = float(self._time_per_m[index]) / fastest_time_per_m - 1.0 + self.settings.omega * epsilon
+        objective = float(time_per_m[index]) / fastest_time_per_m - 1.0 + self.settings.omega * epsilon
         return Decision(profile.pair_f_hz[index], profile.pair_s_max_mps[index], profile.pair_power_w[index],
                         profile.pair_rd_m[index], per_metre, epsilon, objective, ebpm, self.settings.rd_des_m,
                         True, self.name, 'exact', index)
@@ -347,11 +348,13 @@ class CalibratedPolicy(PeccDeltaPolicy):
     def _keep_current(self, candidate):
         # type: (Decision) -> bool
         """Hysteresis: keep the current pair if it still fits and the candidate is faster by little."""
-        index = self.current.pair_index
-        if self._j_per_m[index] > max(candidate.budget_j_per_m, 0.0):
+        current, j_per_m, time_per_m = self.current, self._j_per_m, self._time_per_m
+        assert current is not None and j_per_m is not None and time_per_m is not None, 'nothing to keep'
+        index = current.pair_index
+        if j_per_m[index] > max(candidate.budget_j_per_m, 0.0):
             return False
         feasible = self.profile.pair_rd_m <= self.settings.rd_des_m
-        current_objective = float(self._time_per_m[index]) / float(self._time_per_m[feasible].min()) - 1.0
+        current_objective = float(time_per_m[index]) / float(time_per_m[feasible].min()) - 1.0
         return current_objective - candidate.objective <= self.settings.cal_hysteresis
 
 
