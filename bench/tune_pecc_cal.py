@@ -66,7 +66,8 @@ def _budgets(spec, ee_runs):
 
 def evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets):
     units = [(WORLD, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
-             for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels for seed in spec.seed_list]
+             for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels
+             for seed in spec.seed_list]
     results = executor.map(_cal_unit, [(setting, unit) for unit in units])
     runs = dict(((route, rd, level, seed, mode), run) for (_w, route, rd, level, _b, seed, mode), run in results)
     rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, runs) if row['mode'] == 'pecc_cal']
