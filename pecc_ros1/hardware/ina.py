@@ -31,7 +31,7 @@ import glob
 import logging
 import os
 import re
-from typing import Callable, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
 from . import _sysfs
 
@@ -67,6 +67,8 @@ INA260_MODE_CONTINUOUS = 0x7
 DEFAULT_POLL_PERIOD_S = 0.02   # ina_publisher's default 50 Hz
 _REGISTER_NAMES = {0x00: 'configuration', 0x01: 'current', 0x02: 'bus voltage', 0x03: 'power',
                    0xFE: 'manufacturer id', 0xFF: 'die id'}
+# bus number -> an SMBus: smbus2.SMBus (untyped) or a test's fake, so Any.
+SmbusFactory = Callable[[int], Any]
 
 
 class InaError(Exception):
@@ -155,7 +157,7 @@ class SysfsRail(object):
             return self.regeneration.note(self.read_signed_w())
         if self.power_path is not None:
             return _read_number(self.power_path) / self.power_units_per_w
-        return _read_number(self.voltage_path) * _read_number(self.current_path) / self.vi_units_per_w
+        return self._read_vi_w()
 
     def read_signed_w(self):
         # type: () -> float
@@ -164,6 +166,13 @@ class SysfsRail(object):
         if self.power_path is not None and self.current_path is not None:
             power_w = _read_number(self.power_path) / self.power_units_per_w
             return -power_w if _read_number(self.current_path) < 0 else power_w
+        return self._read_vi_w()
+
+    def _read_vi_w(self):
+        # type: () -> float
+        """Voltage x current [W]; a rail without both files (only a power file) cannot give it."""
+        if self.voltage_path is None or self.current_path is None:
+            raise InaReadError('rail %s: no voltage and current files to sign its power by' % self.name)
         return _read_number(self.voltage_path) * _read_number(self.current_path) / self.vi_units_per_w
 
     def __repr__(self):
@@ -458,7 +467,7 @@ class Ina260Hwmon(_RegenerationRails, SysfsRailReader):
 
 # ====================================================================== INA260 over SMBus
 def _default_smbus_factory(bus):
-    # type: (int) -> object
+    # type: (int) -> Any
     try:
         import smbus2  # lazily: only robots reading an INA260 from user space need it
     except ImportError:
@@ -504,7 +513,7 @@ class Ina260I2c(_RegenerationRails):
 
     def __init__(self, bus=1, address=0x40, smbus_factory=None, rail_name=INA260_RAIL_NAME, rails=None,
                  poll_period_s=DEFAULT_POLL_PERIOD_S, configure=True, regeneration_rail=False):
-        # type: (int, int, Optional[Callable[[int], object]], str, Optional[Sequence[str]], float, bool, bool) -> None
+        # type: (int, int, Optional[SmbusFactory], str, Optional[Sequence[str]], float, bool, bool) -> None
         self.bus_number = int(bus)
         self.address = int(address)
         self.rail_name = rail_name
@@ -621,13 +630,17 @@ class Ina260I2c(_RegenerationRails):
 
 
 # ====================================================================== several readers as one
+# What MultiRailReader combines: every reader above.
+RailReader = Union[SysfsRailReader, Ina260I2c]
+
+
 class MultiRailReader(object):
     """Several readers behind one read_rails(); rails selected by name (case-insensitive, empty = all)."""
 
     def __init__(self, readers, rails=None):
-        # type: (Sequence[object], Optional[Sequence[str]]) -> None
+        # type: (Sequence[RailReader], Optional[Sequence[str]]) -> None
         readers = list(readers)
-        owner = {}  # type: Dict[str, object]
+        owner = {}  # type: Dict[str, RailReader]
         for reader in readers:
             for name in reader.rail_names():
                 if name.lower() in owner:
@@ -639,7 +652,7 @@ class MultiRailReader(object):
                 raise InaDeviceError('no rail named %s (rails: %s)' % (
                     ', '.join(missing), ', '.join(self._all_names(readers)) or 'none'))
             wanted = set(name.lower() for name in rails)
-            kept = []
+            kept = []  # type: List[RailReader]
             for reader in readers:
                 names = [name.lower() for name in reader.rail_names()]
                 if not wanted.intersection(names):
@@ -654,7 +667,7 @@ class MultiRailReader(object):
 
     @staticmethod
     def _all_names(readers):
-        # type: (Sequence[object]) -> List[str]
+        # type: (Sequence[RailReader]) -> List[str]
         return [name for reader in readers for name in reader.rail_names()]
 
     def __repr__(self):
@@ -692,7 +705,7 @@ class MultiRailReader(object):
 def discover_rail_readers(sysfs_root='/sys', i2c_bus=1, ina260_address=None, smbus_factory=None,
                           ina260_rail_name=INA260_RAIL_NAME, poll_period_s=DEFAULT_POLL_PERIOD_S,
                           regeneration_rail=False):
-    # type: (str, int, Optional[int], Optional[Callable[[int], object]], str, float, bool) -> List[object]
+    # type: (str, int, Optional[int], Optional[SmbusFactory], str, float, bool) -> List[RailReader]
     """The readers a system has: ina3221x (iio), ina3221 (hwmon), ina2xx (hwmon, INA260 only) under
     sysfs_root, plus an Ina260I2c at ina260_address on i2c_bus when given (skipped if a kernel driver
     already owns it; set to average over poll_period_s). The INA260's rail (ina2xx hwmon or I2C) is
@@ -700,9 +713,11 @@ def discover_rail_readers(sysfs_root='/sys', i2c_bus=1, ina260_address=None, smb
     if not str(ina260_rail_name).strip():
         raise InaDeviceError('the INA260 rail needs a non-empty name')
     drivers = os.path.join(sysfs_root, 'bus', 'i2c', 'drivers')
+    ina260_options = {'rail_name': ina260_rail_name, 'regeneration_rail': regeneration_rail}  # type: Dict[str, Any]
     candidates = ((Ina3221Iio, 'ina3221x', {}), (Ina3221Hwmon, 'ina3221', {}),
-                  (Ina260Hwmon, 'ina2xx', {'rail_name': ina260_rail_name, 'regeneration_rail': regeneration_rail}))
-    readers = []  # type: List[object]
+                  (Ina260Hwmon, 'ina2xx', ina260_options)
+                  )  # type: Tuple[Tuple[Callable[..., SysfsRailReader], str, Dict[str, Any]], ...]
+    readers = []  # type: List[RailReader]
     for cls, driver, options in candidates:
         root = os.path.join(drivers, driver)
         if not os.path.isdir(root):
@@ -722,7 +737,7 @@ def discover_rail_readers(sysfs_root='/sys', i2c_bus=1, ina260_address=None, smb
 
 
 def _missing_ina260_hint(rails, readers, ina260_rail_name):
-    # type: (Optional[Sequence[str]], Sequence[object], str) -> str
+    # type: (Optional[Sequence[str]], Sequence[RailReader], str) -> str
     """Why a requested INA260 rail is absent, when it is: no address given and no kernel driver for it."""
     wanted = set(name.lower() for name in rails or ())
     found = set(name.lower() for reader in readers for name in reader.rail_names())
@@ -734,7 +749,7 @@ def _missing_ina260_hint(rails, readers, ina260_rail_name):
 
 def open_rail_reader(sysfs_root='/sys', rails=None, i2c_bus=1, ina260_address=None, smbus_factory=None,
                      ina260_rail_name=INA260_RAIL_NAME, poll_period_s=DEFAULT_POLL_PERIOD_S, regeneration_rail=False):
-    # type: (str, Optional[Sequence[str]], int, Optional[int], Optional[Callable[[int], object]], str, float, bool) -> MultiRailReader
+    # type: (str, Optional[Sequence[str]], int, Optional[int], Optional[SmbusFactory], str, float, bool) -> MultiRailReader
     """discover_rail_readers() combined and filtered to rails; InaDeviceError when nothing is found or a
     requested rail is missing. A requested <rail>_REGEN turns regeneration_rail on."""
     regeneration_rail = regeneration_rail or _without_regeneration(rails)[1]

@@ -457,10 +457,10 @@ class NvpModel(object):
             if mode_id == state.mode_id:
                 return cap_hz
         mode = self.modes.get(state.mode_id)
-        cap_hz = self._resolve_cap_hz(mode.cpu_max_freq_hz) if mode and mode.cpu_max_freq_hz else None
-        if cap_hz is None:
+        resolved_hz = self._resolve_cap_hz(mode.cpu_max_freq_hz) if mode and mode.cpu_max_freq_hz else None
+        if resolved_hz is None:
             raise NvpModelError('nvpmodel mode %d %s: its CPU cap is unknown' % (state.mode_id, state.name))
-        return cap_hz
+        return resolved_hz
 
     def current_frequency_hz(self):
         # type: () -> float
