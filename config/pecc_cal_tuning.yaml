@@ -1,7 +1,7 @@
 # How PECC-cal's constants (pecc_ros1.policy.CalibratedPolicy) were tuned; pecc_evaluate's report.md
 # shows it and flags a grid whose seeds overlap the tuning seeds. Details: docs/results-pecc-cal.md.
 method: >-
-  grid search with bench/tune_pecc_cal.py in seven rounds (rounds 1-4 on seeds 100-105, rounds 5-7 and
+  grid search with bench/tune_pecc_cal.py in eight rounds (rounds 1-4 on seeds 100-105, rounds 5-8 and
   the choice on seeds 100-111); chosen: the setting with the highest feasible EBU among those within
   about 1 point of the untuned overrun rate on seeds 100-111
 tuning_grid:
