@@ -22,7 +22,7 @@ torch. The training around it (splits, reports, plots) is pecc_ros1.models.train
 import io
 import json
 import math
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -34,7 +34,7 @@ INPUT_NAMES = ('f_hz', 's_max_mps')
 ACTIVATIONS = {
     'tanh': np.tanh,
     'relu': lambda values: np.maximum(values, 0.0),
-}
+}  # type: Dict[str, Callable[[np.ndarray], np.ndarray]]
 OUTPUT_TRANSFORMS = ('identity', 'log')
 DEFAULT_HIDDEN = (64, 64)
 DEFAULT_EPOCHS = 1500
@@ -42,6 +42,7 @@ DEFAULT_LR = 0.01
 DEFAULT_ACTIVATION = 'tanh'
 
 Layer = Tuple[np.ndarray, np.ndarray]
+Floats = Union[Sequence[float], np.ndarray]
 
 
 class MlpModel(PairModel):
@@ -50,7 +51,7 @@ class MlpModel(PairModel):
     def __init__(self, target, layers, activation='tanh', input_offset=(0.0, 0.0), input_scale=(1.0, 1.0),
                  output_offset=0.0, output_scale=1.0, output_transform='identity', training=None,
                  source='<memory>'):
-        # type: (str, Sequence[Layer], str, Sequence[float], Sequence[float], float, float, str, Optional[Dict[str, Any]], str) -> None
+        # type: (str, Sequence[Layer], str, Floats, Floats, float, float, str, Optional[Dict[str, Any]], str) -> None
         self.target = target
         self.layers = [(np.array(w, dtype=float), np.array(b, dtype=float)) for w, b in layers]
         self.activation = activation
@@ -288,7 +289,10 @@ def _number(value, name, source):
     # type: (Any, str, str) -> float
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ModelError('%s: field %s: expected a number, got %r' % (source, name, value))
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:  # an integer past 1e308
+        raise ModelError('%s: field %s: %d digits, too large for a float' % (source, name, len(str(value))))
 
 
 def _array(value, name, ndim, source):
@@ -297,7 +301,7 @@ def _array(value, name, ndim, source):
         raise ModelError('%s: field %s is missing' % (source, name))
     try:
         array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer past 1e308
         raise ModelError('%s: field %s: not a rectangular array of numbers' % (source, name))
     if array.ndim != ndim:
         raise ModelError('%s: field %s: expected a %d-d array, got shape %s' % (source, name, ndim, array.shape))

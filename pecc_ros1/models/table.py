@@ -21,7 +21,7 @@ import json
 import logging
 import math
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -44,14 +44,17 @@ DEFAULT_S_STEP_MPS = 0.04
 POWER_FLOOR_W = 1e-3
 SPEED_FLOOR_MPS = 1e-3
 
-# What provenance_lines() and the frequency choice read from training_report.json, checked at load.
+# What provenance_lines() and the frequency choice read from training_report.json, checked at load:
+# (dotted field name, its JSON type or _NUMBER).
 _NUMBER = 'a number'
+_Fields = Tuple[Tuple[str, Union[type, str]], ...]
 _REPORT_FIELDS = (('date', str), ('runs_file', str), ('runs_sha256', str), ('runs', int), ('succeeded', int),
-                  ('pairs_profiled', int), ('profiled_f_hz', list), ('model_specs', dict), ('models', dict))
+                  ('pairs_profiled', int), ('profiled_f_hz', list), ('model_specs', dict), ('models', dict)
+                  )  # type: _Fields
 _TARGET_REPORT_FIELDS = (('model', str), ('seed', int), ('train', dict), ('train.mae', _NUMBER),
                          ('train.mape_pct', _NUMBER), ('run_noise_mae', _NUMBER), ('f_hz_range', list),
-                         ('s_max_mps_range', list))
-_VALIDATION_FIELDS = (('pairs', int), ('mae', _NUMBER), ('mape_pct', _NUMBER))
+                         ('s_max_mps_range', list))  # type: _Fields
+_VALIDATION_FIELDS = (('pairs', int), ('mae', _NUMBER), ('mape_pct', _NUMBER))  # type: _Fields
 
 
 class TableError(ValueError):
@@ -199,7 +202,7 @@ def speed_grid(s_min_mps, s_max_mps, s_step_mps, options=('--s-min', '--s-max', 
     """S = s_min, s_min + step, ..., s_max; the span must be a whole number of steps."""
     if not (s_min_mps > 0 and s_max_mps >= s_min_mps and s_step_mps > 0 and math.isfinite(s_max_mps)):
         raise TableError('speed grid: need 0 < %s <= %s and %s > 0, got %g, %g, %g'
-                         % (tuple(options) + (s_min_mps, s_max_mps, s_step_mps)))
+                         % (options[0], options[1], options[2], s_min_mps, s_max_mps, s_step_mps))
     steps = (s_max_mps - s_min_mps) / s_step_mps
     if steps + 1 > MAX_SPEED_CAPS:
         raise TableError('speed grid: %g..%g m/s in %g m/s steps is %.4g speed caps, more than %d: take a larger %s'
@@ -381,7 +384,13 @@ def _clipped(name, values, low, high):
 
 def _is_number(value):
     # type: (Any) -> bool
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    """A JSON number a float holds finitely: not a bool, NaN, infinity, nor an integer past 1e308."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 def _is_range(value):

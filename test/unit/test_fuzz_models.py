@@ -3,6 +3,7 @@ models directory, TableError) naming the file, one line."""
 import io
 import json
 import os
+import re
 import shutil
 import tempfile
 
@@ -89,3 +90,32 @@ def test_json_nested_too_deep_is_a_model_error(tmp_path, data):
         with pytest.raises(ModelError) as caught:
             read(path)
         assert_reader_error(caught.value, path)
+
+
+HUGE_INTEGER = '9' * 400   # a JSON integer no float holds: float() and math.isfinite() raise OverflowError
+
+
+def with_huge_integer(data, field):
+    """data with the first number after field (e.g. '"mae": ') replaced by HUGE_INTEGER."""
+    text = data.decode('utf-8')
+    start = text.index(field) + len(field)
+    end = start + re.match(r'\s*-?[0-9.eE+-]+', text[start:]).end()
+    return (text[:start] + HUGE_INTEGER + text[end:]).encode('utf-8')
+
+
+@pytest.mark.parametrize('field', ['"mae": ', '"profiled_f_hz": ['])
+def test_an_integer_too_large_for_a_float_in_the_report_is_a_model_error(tmp_path, field):
+    path = write(tmp_path, REPORT_FILE, with_huge_integer(REPORT, field))
+    with pytest.raises(ModelError) as caught:
+        read_training_report(path)
+    assert_reader_error(caught.value, path)
+    assert 'field' in str(caught.value) and 'JSON' not in str(caught.value)
+
+
+@pytest.mark.parametrize('field', ['"input_scale": [', '"output_scale": ', '"bias": ['])
+def test_an_integer_too_large_for_a_float_in_the_model_is_a_model_error(tmp_path, field):
+    path = write(tmp_path, 'rd_model.json', with_huge_integer(MODEL, field))
+    with pytest.raises(ModelError) as caught:
+        MlpModel.load(path)
+    assert_reader_error(caught.value, path)
+    assert 'JSON' not in str(caught.value)
