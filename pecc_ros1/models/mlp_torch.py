@@ -65,7 +65,7 @@ def _train_network(inputs, outputs, hidden, activation, epochs, lr, seed, progre
 
 def _torch_network(hidden, activation, width):
     # type: (Sequence[int], str, int) -> Any
-    layers = []
+    layers = []  # type: List[torch.nn.Module]
     for size in hidden:
         layers.append(torch.nn.Linear(width, int(size)))
         layers.append(torch.nn.Tanh() if activation == 'tanh' else torch.nn.ReLU())

@@ -164,7 +164,7 @@ def plot_model(path, model, runs, report=None, max_curves=6):
     pair_f, pair_s, means, _ = pair_means(f_hz, s_max_mps, values)
     unit = UNITS.get(target, '')
     figure, axes = plt.subplots(2, 2, figsize=(12, 9))
-    _plot_curves(axes[0][0], model, pair_f, pair_s, means, unit, max_curves, plt.cm.viridis)
+    _plot_curves(axes[0][0], model, pair_f, pair_s, means, unit, max_curves, matplotlib.colormaps['viridis'])
     _plot_parity(axes[0][1], model, pair_f, pair_s, means, unit, report)
     _plot_surface(figure, axes[1][0], model, pair_f, pair_s, means, unit)
     _plot_pair_errors(figure, axes[1][1], model, pair_f, pair_s, means)
@@ -178,7 +178,8 @@ def plot_model(path, model, runs, report=None, max_curves=6):
 
 def _plot_curves(axis, model, pair_f, pair_s, means, unit, max_curves, colour_map):
     frequencies = np.unique(pair_f)
-    shown = frequencies[np.unique(np.linspace(0, frequencies.size - 1, min(max_curves, frequencies.size)).round().astype(int))]
+    picked = np.linspace(0, frequencies.size - 1, min(max_curves, frequencies.size)).round().astype(int)
+    shown = frequencies[np.unique(picked)]
     s_dense = np.linspace(np.min(pair_s), np.max(pair_s), 100)
     for colour, frequency in zip(colour_map(np.linspace(0, 1, shown.size)), shown):
         at = pair_f == frequency
