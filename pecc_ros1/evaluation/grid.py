@@ -366,12 +366,15 @@ def run_rows(spec, budgets, ee_runs, oracle_runs, runs):
                     if budget_j is None or ee is None:
                         continue
                     best = oracle_choice(oracle_runs[(route, rd, seed)], budget_j)
+                    # The fastest RD-feasible pair fits the budget: the oracle's pair is that pair.
+                    fastest_fits = best is not None and best is oracle_choice(oracle_runs[(route, rd, seed)], math.inf)
                     for mode in spec.modes_to_run:
                         run = ee if mode == 'ee' else runs.get((route, rd, level, seed, mode))
                         if run is None:
                             continue
                         rows.append(_row(spec.label(mode), mode, run, ee, best, level, factors[level], budget_j,
                                          len(oracle_runs[(route, rd, seed)])))
+                        rows[-1]['fastest_fits'] = fastest_fits
     return rows
 
 

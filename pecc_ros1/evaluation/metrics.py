@@ -5,7 +5,9 @@ Per run (one controller on one seed of one setup = route x RD_des x budget):
   EBU      = energy used / budget;
   overrun  = EBU > OVERRUN_EBU (a 2 % tolerance, sensor noise and the last metres);
   feasible = the oracle found a constant pair within the budget on that seed;
-  time ratio to the oracle = the controller's travel time / the oracle's (feasible runs only).
+  time ratio to the oracle = the controller's travel time / the oracle's (feasible runs only);
+  fastest fits = the fastest RD-feasible pair (the oracle's fastest candidate) reached the goal within
+  the budget: the oracle's pair is then that pair, and a controller should drive it from the start.
 Budgets are fixed before the controllers run, from EE's mean energy over the seeds of a route and
 RD_des, times each budget factor.
 """
@@ -17,11 +19,11 @@ OVERRUN_EBU = 1.02
 DEFAULT_BUDGET_FACTORS = (1.0, 1.15, 1.3)
 BUDGET_LEVEL_NAMES = ('low', 'medium', 'high')
 
-# The targets PECC-cal is held to on the default grid (issue 6).
-TARGET_EBU_RANGE = (0.97, 1.00)
+# The targets PECC-cal is held to (issue 13), over the runs with a feasible budget.
+TARGET_MEAN_EBU = 0.98
 TARGET_OVERRUN_RATE = 0.02
-TARGET_RTT = 1.15
-TARGET_ORACLE_TIME_RATIO = 1.03
+TARGET_MAX_EBU = 1.05
+TARGET_ORACLE_TIME_RATIO = 1.00
 
 
 def budget_level_names(factors):
@@ -71,6 +73,9 @@ def controller_summary(rows):
     # type: (Sequence[Mapping]) -> Dict[str, float]
     """Aggregates of one controller's run rows (see module doc; rates are fractions)."""
     feasible = [row for row in rows if row['feasible']]
+    fits = [row for row in feasible if row.get('fastest_fits')]
+    started = [row for row in fits if (row['first_f_hz'], row['first_s_max_mps'])
+               == (row['oracle_f_hz'], row['oracle_s_max_mps'])]
     return collections.OrderedDict([
         ('runs', len(rows)),
         ('succeeded', sum(1 for row in rows if row['succeeded'])),
@@ -80,7 +85,11 @@ def controller_summary(rows):
         ('mean_ebu_feasible', mean(row['ebu'] for row in feasible)),
         ('overrun_rate_feasible', mean(1.0 if row['overrun'] else 0.0 for row in feasible)),
         ('overrun_rate_all', mean(1.0 if row['overrun'] else 0.0 for row in rows)),
+        ('max_ebu_feasible', max(row['ebu'] for row in feasible) if feasible else math.nan),
         ('mean_time_ratio_oracle', mean(row['oracle_time_ratio'] for row in feasible)),
+        ('fastest_fits_runs', len(fits)),
+        ('started_fastest_rate', len(started) / float(len(fits)) if fits else math.nan),
+        ('mean_time_ratio_fastest', mean(row['oracle_time_ratio'] for row in fits)),
         ('mean_duration_s', mean(row['duration_s'] for row in rows)),
         ('mean_energy_j', mean(row['energy_j'] for row in rows)),
     ])
@@ -137,24 +146,24 @@ def setup_table(rows):
 
 def target_checks(summary_of_controller):
     # type: (Optional[Mapping[str, float]]) -> List[Dict[str, object]]
-    """The issue's targets for PECC-cal, each with its measured value and whether it is met."""
+    """Issue 13's targets for PECC-cal over the runs with a feasible budget, each with its measured value
+    and whether it is met (a value that could not be measured, NaN, is not met)."""
     if not summary_of_controller:
         return []
     s = summary_of_controller
-    low, high = TARGET_EBU_RANGE
     checks = [
-        ('mean EBU in [%.2f, %.2f]' % (low, high), s['mean_ebu'], low <= s['mean_ebu'] <= high),
-        # The same target over the runs whose budget some constant pair can meet: the mean above also
-        # counts the infeasible budgets, where every controller overspends and lifts the mean.
-        ('mean EBU in [%.2f, %.2f] over the runs with a feasible budget' % (low, high), s['mean_ebu_feasible'],
-         low <= s['mean_ebu_feasible'] <= high),
+        ('mean EBU over the runs with a feasible budget at least %.2f' % TARGET_MEAN_EBU, s['mean_ebu_feasible'],
+         s['mean_ebu_feasible'] >= TARGET_MEAN_EBU),
         ('overrun (EBU > %.2f) in at most %.0f %% of runs with a feasible budget'
          % (OVERRUN_EBU, 100 * TARGET_OVERRUN_RATE), s['overrun_rate_feasible'],
          s['overrun_rate_feasible'] <= TARGET_OVERRUN_RATE),
-        ('mean RTT over EE at least %.2f' % TARGET_RTT, s['mean_rtt'], s['mean_rtt'] >= TARGET_RTT),
-        ('mean travel time within %.0f %% of the oracle (mean time ratio <= %.2f)'
-         % (100 * (TARGET_ORACLE_TIME_RATIO - 1), TARGET_ORACLE_TIME_RATIO), s['mean_time_ratio_oracle'],
+        ('no run with a feasible budget above EBU %.2f (largest EBU)' % TARGET_MAX_EBU, s['max_ebu_feasible'],
+         s['max_ebu_feasible'] <= TARGET_MAX_EBU),
+        ('mean travel time / the oracle\'s at most %.2f' % TARGET_ORACLE_TIME_RATIO, s['mean_time_ratio_oracle'],
          s['mean_time_ratio_oracle'] <= TARGET_ORACLE_TIME_RATIO),
+        # Where the fastest RD-feasible pair fits the budget, the oracle drives it: so should PECC-cal.
+        ('drives the fastest RD-feasible pair from the start where it fits the budget (share of those %d runs)'
+         % s['fastest_fits_runs'], s['started_fastest_rate'], s['started_fastest_rate'] >= 1.0),
     ]
     return [{'target': name, 'measured': float(value), 'met': bool(met and math.isfinite(value))}
             for name, value, met in checks]

@@ -87,7 +87,10 @@ def test_report_md_has_the_tables_and_the_targets(written):
     text = io.open(str(written / report.REPORT_MD), encoding='utf-8').read()
     assert "Table I" in text and "Fig. 3" in text
     assert '| low | A |' in text and '| high | B |' in text
-    assert 'mean EBU in [0.97, 1.00]' in text and 'overrun (EBU > 1.02)' in text
+    assert 'mean EBU over the runs with a feasible budget at least 0.98' in text
+    assert 'overrun (EBU > 1.02) in at most 2 % of runs' in text and 'above EBU 1.05' in text
+    assert "travel time / the oracle's at most 1.00" in text and 'fastest RD-feasible pair from the start' in text
+    assert 'mean RTT over EE' not in text
     for name in report.PLOT_FILES:
         assert '(%s)' % name in text
 

@@ -78,8 +78,11 @@ def test_run_metrics_are_computed_against_ee_and_the_oracle(tiny_result):
         assert row['rtt'] == pytest.approx(ee['duration_s'] / row['duration_s'])
         assert row['ebu'] == pytest.approx(row['energy_j'] / row['budget_j'])
         assert row['overrun'] == (row['ebu'] > metrics.OVERRUN_EBU)
-        best = oracle_choice(simulate_candidates(FakeBackend(), route, seed, profile, 0.31), row['budget_j'])
+        candidates = simulate_candidates(FakeBackend(), route, seed, profile, 0.31)
+        best = oracle_choice(candidates, row['budget_j'])
         assert row['feasible'] == (best is not None)
+        fastest = min((run for run in candidates if run.succeeded), key=lambda run: run.duration_s)
+        assert row['fastest_fits'] == (fastest.energy_j <= row['budget_j'])
         if best is not None:
             assert row['oracle_duration_s'] == pytest.approx(best.duration_s)
             assert row['oracle_time_ratio'] == pytest.approx(row['duration_s'] / best.duration_s)

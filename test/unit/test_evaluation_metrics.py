@@ -80,18 +80,32 @@ def test_setup_table_counts_overruns_on_feasible_seeds_only():
     assert metrics.setup_table(rows)[('PT', 'low', 0.5)]['PECC-cal']['overruns'] == 1
 
 
-@pytest.mark.parametrize('ebu, ebu_feasible, overrun_rate, rtt, ratio, met', [
-    (0.98, 0.975, 0.01, 1.16, 1.02, [True, True, True, True, True]),
-    (1.01, 1.005, 0.03, 1.10, 1.05, [False, False, False, False, False]),
-    (0.96, 0.95, 0.02, 1.15, 1.03, [False, False, True, True, True]),
-    (0.977, 0.949, 0.02, 1.15, 1.03, [True, False, True, True, True]),
+def test_summary_counts_starts_at_the_fastest_pair_where_it_fits():
+    pair = {'oracle_f_hz': 30.0, 'oracle_s_max_mps': 1.0}
+    rows = [row(ebu=0.99, ratio=1.02, fastest_fits=True, first_f_hz=30.0, first_s_max_mps=1.0, **pair),
+            row(ebu=1.04, ratio=1.10, fastest_fits=True, first_f_hz=10.0, first_s_max_mps=1.0, **pair),
+            row(ebu=0.95, ratio=1.30, fastest_fits=False, first_f_hz=10.0, first_s_max_mps=0.5, **pair),
+            row(ebu=1.30, feasible=False, fastest_fits=False)]
+    summary = metrics.controller_summary(rows)
+    assert summary['fastest_fits_runs'] == 2 and summary['started_fastest_rate'] == 0.5
+    assert summary['mean_time_ratio_fastest'] == pytest.approx(1.06)
+    assert summary['max_ebu_feasible'] == 1.04
+
+
+@pytest.mark.parametrize('ebu_feasible, overrun_rate, max_ebu, ratio, started, met', [
+    (0.985, 0.01, 1.04, 0.99, 1.0, [True, True, True, True, True]),
+    (0.98, 0.02, 1.05, 1.00, 1.0, [True, True, True, True, True]),
+    (0.957, 0.0256, 1.048, 1.0075, 0.66, [False, False, True, False, False]),
+    (0.99, 0.03, 1.051, 1.001, float('nan'), [True, False, False, False, False]),
 ])
-def test_target_checks(ebu, ebu_feasible, overrun_rate, rtt, ratio, met):
-    summary = {'mean_ebu': ebu, 'mean_ebu_feasible': ebu_feasible, 'overrun_rate_feasible': overrun_rate,
-               'mean_rtt': rtt, 'mean_time_ratio_oracle': ratio}
+def test_target_checks(ebu_feasible, overrun_rate, max_ebu, ratio, started, met):
+    summary = {'mean_ebu': 1.0, 'mean_ebu_feasible': ebu_feasible, 'overrun_rate_feasible': overrun_rate,
+               'max_ebu_feasible': max_ebu, 'mean_time_ratio_oracle': ratio, 'started_fastest_rate': started,
+               'fastest_fits_runs': 3}
     checks = metrics.target_checks(summary)
     assert [check['met'] for check in checks] == met
-    assert [check['measured'] for check in checks] == [ebu, ebu_feasible, overrun_rate, rtt, ratio]
+    assert [check['measured'] for check in checks[:4]] == [ebu_feasible, overrun_rate, max_ebu, ratio]
+    assert 'fastest RD-feasible pair from the start' in checks[4]['target'] and '3 runs' in checks[4]['target']
     assert metrics.target_checks(None) == []
 
 
