@@ -4,7 +4,7 @@ Every node of the package (pecc_node, sim_agr, latency_monitor, ina_publisher) r
 through get(); the rules themselves are the ROS-free checks of pecc_ros1.param_checks, so they are
 unit-tested without a master and a bad value is refused at start with a message naming the parameter.
 """
-from typing import Callable, Optional
+from typing import Callable, Optional, TypeVar, overload
 
 import rospy
 
@@ -12,9 +12,23 @@ from pecc_ros1.param_checks import ConfigError
 
 __all__ = ['ConfigError', 'get']
 
+Checked = TypeVar('Checked')
+
+
+@overload
+def get(name, default):
+    # type: (str, object) -> object
+    pass
+
+
+@overload
+def get(name, default, check, **check_args):
+    # type: (str, object, Callable[..., Checked], **object) -> Checked
+    pass
+
 
 def get(name, default, check=None, **check_args):
-    # type: (str, object, Optional[Callable[..., object]], object) -> object
+    # type: (str, object, Optional[Callable[..., object]], **object) -> object
     """The private parameter ~name (default when it is not set), passed through
     check(value, param='~name', **check_args) when a check is given; ConfigError names the parameter."""
     param = '~' + name

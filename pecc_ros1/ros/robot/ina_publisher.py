@@ -34,7 +34,7 @@ start-up (after ~discovery_timeout_s) is a fatal error.
 import re
 import sys
 import time
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, NamedTuple, Optional
 
 import rospy
 from std_msgs.msg import Float64
@@ -181,21 +181,27 @@ def _has_rail(rail_names, rail):
     return any(name.lower() == wanted or name.lower().startswith(wanted + '_') for name in rail_names)
 
 
+# ina_publisher's private parameters, checked.
+Settings = NamedTuple('Settings', [
+    ('sysfs_root', str), ('i2c_bus', int), ('ina260_address', Optional[int]), ('ina260_rail', str),
+    ('rate_hz', float), ('rails', List[str]), ('discovery_timeout_s', float), ('max_rail_w', float)])
+
+
 def _read_settings():
-    # type: () -> Dict[str, object]
+    # type: () -> Settings
     """The private parameters, checked; ConfigError naming the parameter otherwise."""
     rails_param = params.get('rails', [])
     check_rail_topics(rails_param, rospy.resolve_name)
-    return {
-        'sysfs_root': params.get('sysfs_root', '/sys', check_text),
-        'i2c_bus': params.get('i2c_bus', 1, check_int, minimum=0),
-        'ina260_address': params.get('ina260_address', None, parse_address),
-        'ina260_rail': params.get('ina260_rail', INA260_RAIL_NAME, parse_rail_name),
-        'rate_hz': params.get('rate_hz', 50.0, check_positive),
-        'rails': parse_rails(rails_param),
-        'discovery_timeout_s': params.get('discovery_timeout_s', 0.0, check_non_negative),
-        'max_rail_w': params.get('max_rail_w', 1000.0, check_positive),
-    }
+    return Settings(
+        sysfs_root=params.get('sysfs_root', '/sys', check_text),
+        i2c_bus=params.get('i2c_bus', 1, check_int, minimum=0),
+        ina260_address=params.get('ina260_address', None, parse_address),
+        ina260_rail=params.get('ina260_rail', INA260_RAIL_NAME, parse_rail_name),
+        rate_hz=params.get('rate_hz', 50.0, check_positive),
+        rails=parse_rails(rails_param),
+        discovery_timeout_s=params.get('discovery_timeout_s', 0.0, check_non_negative),
+        max_rail_w=params.get('max_rail_w', 1000.0, check_positive),
+    )
 
 
 def main(argv=None):
@@ -204,11 +210,11 @@ def main(argv=None):
     route_core_logging()
     try:
         settings = _read_settings()
-        ina260_rail, rails, rate_hz = settings['ina260_rail'], settings['rails'], settings['rate_hz']
-        reader = _open_reader(settings['sysfs_root'], rails, settings['i2c_bus'], settings['ina260_address'],
-                              ina260_rail, settings['discovery_timeout_s'], rate_hz)
+        ina260_rail, rails, rate_hz = settings.ina260_rail, settings.rails, settings.rate_hz
+        reader = _open_reader(settings.sysfs_root, rails, settings.i2c_bus, settings.ina260_address,
+                              ina260_rail, settings.discovery_timeout_s, rate_hz)
         # Every read bounded (one blocking sensor file stops no other rail), readings out of range dropped.
-        sampler = DeadlineSampler(reader, max_rail_w=settings['max_rail_w'])
+        sampler = DeadlineSampler(reader, max_rail_w=settings.max_rail_w)
         node = InaPublisher(sampler)
     except (ValueError, InaError) as error:  # ConfigError among them
         rospy.logfatal('%s: %s' % (rospy.get_name(), error))

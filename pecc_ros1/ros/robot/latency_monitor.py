@@ -198,17 +198,19 @@ class LatencyMonitor(object):
 
     def _announce(self, before, after, rd_m):
         # type: (Optional[float], Optional[float], float) -> None
-        self._cap_pub.publish(Float64(RELEASED_CAP_MPS if after is None else after))
-        guard = self.guard
+        guard, cap_pub = self.guard, self._cap_pub
+        if guard is None or cap_pub is None:  # a change comes only from a guard, which has its publisher
+            return
+        cap_pub.publish(Float64(RELEASED_CAP_MPS if after is None else after))
         if after is None:
-            rospy.logwarn('%s: RD guard released: observed RD back within rd_des %.2f m, speed cap lifted '
-                          '(was %.2f m/s)' % (rospy.get_name(), guard.rd_des_m, before))
+            rospy.logwarn('%s: RD guard released: observed RD back within rd_des %.2f m, speed cap lifted%s'
+                          % (rospy.get_name(), guard.rd_des_m, '' if before is None else ' (was %.2f m/s)' % before))
             return
         verb = 'engaged' if before is None else ('tightened' if after < before else 'relaxed')
         rospy.logwarn('%s: RD guard %s: observed RD %.2f m vs rd_des %.2f m over the last %d cycles; speed cap '
                       '%.2f m/s%s, published on %s' % (rospy.get_name(), verb, rd_m, guard.rd_des_m, guard.window,
                                                       after, '' if before is None else ' (was %.2f)' % before,
-                                                      self._cap_pub.resolved_name))
+                                                      cap_pub.resolved_name))
 
     # ------------------------------------------------------------------ periodic
     def publish_stats(self, _event=None):
