@@ -36,7 +36,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Dict, List, Optional
+from typing import List, Optional
 
 import actionlib
 import rospy
@@ -62,8 +62,8 @@ from pecc_ros1.sim import compute
 from pecc_ros1.sim.lidar import beam_angles_rad, scan_ranges_m
 from pecc_ros1.sim.pacing import Pacer
 from pecc_ros1.sim.routes import UnknownRouteError, get_route
-from pecc_ros1.sim.session import (GOAL_REJECTED, GOAL_ROUTE, GOAL_STRAIGHT, OUTCOME_ABORTED, OUTCOME_PREEMPTED,
-                                   OUTCOME_SUCCEEDED, UNMATCHED_GOAL_POLICIES, SimSession)
+from pecc_ros1.sim.session import (GOAL_REJECTED, GOAL_ROUTE, GOAL_STRAIGHT, OUTCOME_PREEMPTED, OUTCOME_SUCCEEDED,
+                                   UNMATCHED_GOAL_POLICIES, SimSession)
 
 NODE_NAME = 'sim_agr'
 TREE_MARKER = 'pecc_sim_agr_tree'   # file at a sysfs root made by sim_agr: safe to reuse
