@@ -22,7 +22,9 @@ APT_PACKAGES=(
   python3-gencpp ros-std-msgs libstd-msgs-dev python3-std-msgs python3-std-srvs ros-geometry-msgs
   libgeometry-msgs-dev python3-geometry-msgs ros-nav-msgs python3-nav-msgs ros-sensor-msgs
   python3-sensor-msgs ros-move-base-msgs python3-move-base-msgs python3-actionlib python3-tf2-ros
-  python3-diagnostic-updater python3-venv cmake g++ make
+  python3-diagnostic-updater ros-visualization-msgs python3-visualization-msgs python3-venv cmake g++ make
+  # the RViz screenshot rostest (test/ros/pecc_markers_rviz.test): RViz on a virtual display, ImageMagick's import
+  rviz xvfb xauth imagemagick
 )
 
 log() { printf '[dev.sh] %s\n' "$*" >&2; }
@@ -158,11 +160,24 @@ run_pytest36() {
   .venv36/bin/python -m pytest -p no:cacheprovider test/unit
 }
 
+# The rostests' display: a virtual one (Xvfb) where xvfb-run is installed, so the RViz screenshot test runs
+# on a machine without a screen (CI) and opens no window on a desktop; without it that test skips.
+rostest_display() {
+  if command -v xvfb-run >/dev/null 2>&1; then
+    ROSTEST_DISPLAY=(xvfb-run -a -s "-screen 0 1280x900x24")
+  else
+    ROSTEST_DISPLAY=()
+    log "no xvfb-run (apt install xvfb xauth): the RViz rostest runs only if DISPLAY is set, else it skips"
+  fi
+}
+
 run_rostest() {
   log "rostest: the ROS face, through catkin run_tests"
   # Results of an earlier run must not stand in for this one's.
   rm -rf .ws/build/test_results
-  (cd .ws && catkin_make run_tests -DPYTHON_EXECUTABLE="$ROOT/.venv/bin/python" >"$ROOT/.ws/run_tests.log" 2>&1) \
+  rostest_display
+  (cd .ws && ${ROSTEST_DISPLAY[@]+"${ROSTEST_DISPLAY[@]}"} catkin_make run_tests \
+      -DPYTHON_EXECUTABLE="$ROOT/.venv/bin/python" >"$ROOT/.ws/run_tests.log" 2>&1) \
     || { tail -n 60 .ws/run_tests.log >&2; }
   local summary
   summary=$(catkin_test_results --verbose .ws/build/test_results) || { echo "$summary"; return 1; }
