@@ -27,7 +27,7 @@ from pecc_ros1.ros.robot.pose_source import DEFAULT_POSE_TIMEOUT_S
 
 
 class PeccConfig(object):
-    """pecc_node's private parameters (README "pecc_node", Parameters), checked; read_config() builds it."""
+    """pecc_node's private parameters (docs/ros_api.md "pecc_node", Parameters), checked; read_config() builds it."""
 
     def __init__(self):
         self.profile_path = ''

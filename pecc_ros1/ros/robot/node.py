@@ -3,7 +3,7 @@
 A thin ROS shell around pecc_ros1.controller.TaskController: it feeds the controller from topics (power
 rails, the global plan, the robot's pose, move_base's action topics, budgets), applies its decisions to
 DWA's speed cap (speed_actuator) and to the CPU frequency (frequency_actuator), and publishes ~status,
-/diagnostics and the task ledger. The ROS API is documented in the README ("pecc_node").
+/diagnostics and the task ledger. The ROS API is documented in docs/ros_api.md ("pecc_node").
 
 This module is the wiring (subscribers, publishers, timers, services); the private parameters are read
 and checked in ros.robot.config, the /diagnostics tasks live in ros.robot.diagnostics, and the DWA link

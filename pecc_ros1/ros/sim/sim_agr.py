@@ -9,7 +9,7 @@ The robot is pecc_ros1.sim.session.SimSession: a goal on the move_base action se
 stand-in's max_vel_x / max_vel_trans cap its speed, and the cpufreq tree it made (laid out like the
 Xavier's) gives its CPU frequency, so pecc_node's real cpufreq backend drives it.
 
-ROS API (the README's "sim_agr" section has the same with every default)
+ROS API (docs/ros_api.md's "sim_agr" section has the same with every default)
   Action server  move_base (move_base_msgs/MoveBaseAction): goal, cancel, status, feedback
                  (base_position each control cycle, map frame), result (succeeded; aborted when stuck
                  or the goal is refused; preempted on cancel or a newer goal)
