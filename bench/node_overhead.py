@@ -14,7 +14,7 @@ pecc_delta with delta = 1 s (a decision every second, the fake cpufreq tree and 
 actuators); the bare node subscribes to the same topics with callbacks that do nothing. Both run at
 once on the same stream, so the ratio does not depend on how loaded the machine is.
 
-Targets (issue 7): pecc_node's CPU at most 1.3x the bare subscriber's, its peak RSS at most the bare
+Targets (issue 11): pecc_node's CPU at most 1.15x the bare subscriber's, its peak RSS at most the bare
 one's + 30 MB, its first decision within 2 s of its start. Printed, not asserted.
 The roscore, the replay and both nodes run on their own master (a free port unless --port).
 """
@@ -43,6 +43,7 @@ ROBOT_SPEED_MPS = 0.8
 PLAN_STEP_M = 0.025  # NavfnROS on a 0.05 m costmap: a pose every ~2.5 cm
 GOAL_ID = 'bench-goal'
 MB = 1024.0 * 1024.0
+CPU_RATIO_TARGET = 1.15
 
 
 # ---------------------------------------------------------------------- the replay (a process of its own)
@@ -242,13 +243,15 @@ def wait_for(predicate, timeout_s, what):
     raise RuntimeError('timed out after %.0f s waiting for %s' % (timeout_s, what))
 
 
-def master_up(uri):
-    import rosgraph
-    try:
-        rosgraph.Master('/node_overhead', master_uri=uri).getPid()
-        return True
-    except Exception:
-        return False
+def package_executable(name):
+    """A node's executable in the package as ROS finds it (nodes/, else scripts/), like the rostest fixtures."""
+    import rospkg
+    package_dir = rospkg.RosPack().get_path('pecc_ros1')
+    for folder in ('nodes', 'scripts'):
+        path = os.path.join(package_dir, folder, name)
+        if os.path.exists(path):
+            return path
+    raise RuntimeError('no %s in %s/nodes or %s/scripts' % (name, package_dir, package_dir))
 
 
 def node_params(args, work_dir):
@@ -286,7 +289,7 @@ class FirstDecision(object):
 def measure(args):
     import rospy
     work_dir = tempfile.mkdtemp(prefix='pecc_node_overhead_')
-    from pecc_ros1.ros.tools.processes import free_port
+    from pecc_ros1.ros.tools.processes import free_port, master_is_up
     port = args.port or free_port()
     uri = 'http://127.0.0.1:%d' % port
     env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=work_dir, ROS_LOG_DIR=os.path.join(work_dir, 'log'))
@@ -296,17 +299,17 @@ def measure(args):
           '--plan-poses', str(args.plan_poses)]
     try:
         children.start('roscore', ['roscore', '-p', str(port)])
-        wait_for(lambda: master_up(uri), 30.0, 'roscore on port %d' % port)
+        wait_for(lambda: master_is_up(uri, '/node_overhead'), 30.0, 'roscore on port %d' % port)
         rospy.init_node('node_overhead', disable_signals=True)
         for key, value in node_params(args, work_dir).items():
             rospy.set_param('/pecc/%s' % key, value)
-        children.start('dwa_standin', [sys.executable, os.path.join(PACKAGE_DIR, 'scripts', 'dwa_standin')])
+        children.start('dwa_standin', [sys.executable, package_executable('dwa_standin')])
         children.start('replay', me + ['--replay'])
         bare = psutil.Process(children.start('bare', me + ['--bare']).pid)
         watcher = FirstDecision()
         time.sleep(2.0)  # the replay and the bare node connected: the stream is flowing
         started_s = time.monotonic()
-        command = [os.path.join(PACKAGE_DIR, 'scripts', 'pecc_node')]
+        command = [package_executable('pecc_node')]
         if args.profile:
             command = [os.path.abspath(__file__), '--profiled-node', os.path.abspath(args.profile)]
         pecc_popen = children.start('pecc_node', [sys.executable] + command + ['__name:=pecc'])
@@ -345,7 +348,8 @@ def report(result, args):
     print('%-16s %14s %14s' % ('', 'CPU [s/s]', 'peak RSS [MB]'))
     print('%-16s %14.4f %14.1f' % ('pecc_node', result['pecc_cpu'], result['pecc_rss'] / MB))
     print('%-16s %14.4f %14.1f' % ('bare subscriber', result['bare_cpu'], result['bare_rss'] / MB))
-    print('CPU ratio        %.3f   (target <= 1.3: %s)' % (cpu_ratio, 'met' if cpu_ratio <= 1.3 else 'MISSED'))
+    print('CPU ratio        %.3f   (target <= %.2f: %s)'
+          % (cpu_ratio, CPU_RATIO_TARGET, 'met' if cpu_ratio <= CPU_RATIO_TARGET else 'MISSED'))
     print('RSS over bare    %+.1f MB (target <= +30 MB: %s)'
           % (rss_extra_mb, 'met' if rss_extra_mb <= 30 else 'MISSED'))
     print('first decision   %.2f s after start (target <= 2 s: %s)'

@@ -206,14 +206,12 @@ class SoakDriver(object):
 
 # ---------------------------------------------------------------------- the stand-alone run
 def wait_master(uri, timeout_s):
-    import rosgraph
+    from pecc_ros1.ros.tools.processes import master_is_up
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        try:
-            rosgraph.Master('/pecc_soak', master_uri=uri).getPid()
+        if master_is_up(uri, '/pecc_soak'):
             return
-        except Exception:
-            time.sleep(0.1)
+        time.sleep(0.1)
     raise RuntimeError('no master at %s' % uri)
 
 
