@@ -5,16 +5,20 @@ node would take the leftover DWA caps and CPU settings for the robot's own. So t
 first start are written here, atomically (a temporary file, fsync, rename), before PECC's first write;
 a start that finds the file restores from it; a complete restore at shutdown removes it.
 
-Sections: 'dwa' {'server', 'values'} (readable JSON) and 'cpu' {'backend', 'found' (readable), 'pickle'
-(the backend's own snapshot, base64: cpufreq and nvpmodel snapshots are objects)}.
+Sections: 'dwa' {'server', 'values'} and 'cpu' {'backend', 'found': the backend's snapshot as its
+to_dict() gives it (JSON types, Hz, a format and version)}. Nothing in it is executed or unpickled: a
+section that cannot be read is said (file and field), and the node starts without it, the robot's
+original values then unknown.
 """
-import base64
 import json
 import logging
+import math
 import os
-import pickle
 import threading
 from typing import Any, Dict, Optional
+
+from pecc_ros1.hardware.cpufreq import CpuFreqSnapshot, SnapshotFormatError
+from pecc_ros1.hardware.nvpmodel import CombinedSnapshot, NvpModeState
 
 LOG = logging.getLogger(__name__)
 
@@ -37,11 +41,12 @@ class StateFile(object):
                 raise ValueError('not a JSON object')
         except (IOError, OSError) as error:
             if os.path.exists(self.path):
-                LOG.error('state file %s cannot be read (%s): the values found at the first start are lost',
-                          self.path, error)
+                LOG.error('state file %s cannot be read (%s): starting without it; the robot\'s original DWA '
+                          'and CPU values are unknown', self.path, error)
             return {}
         except ValueError as error:
-            LOG.error('state file %s is broken (%s): moved to %s.bad', self.path, error, self.path)
+            LOG.error('state file %s is broken (%s): moved to %s.bad; starting without it, the robot\'s '
+                      'original DWA and CPU values are unknown', self.path, error, self.path)
             os.rename(self.path, self.path + '.bad')
             return {}
         with self._lock:
@@ -76,35 +81,53 @@ class StateFile(object):
                               self.path, error)
 
 
+# The snapshot class of each frequency backend kind (actuators.frequency.make_frequency_backend).
+SNAPSHOT_CLASSES = {'cpufreq': CpuFreqSnapshot, 'nvpmodel': NvpModeState, 'nvpmodel_cpufreq': CombinedSnapshot}
+
+
 def dwa_section(server_name, values):
     # type: (str, Dict[str, float]) -> Dict[str, Any]
     return {'server': server_name, 'values': dict(values)}
 
 
-def dwa_values(section, server_name):
-    # type: (Optional[Dict[str, Any]], str) -> Optional[Dict[str, float]]
-    """The DWA values a section holds for server_name (None: none, or another server's)."""
+def dwa_values(section, server_name, source='state file'):
+    # type: (Optional[Dict[str, Any]], str, str) -> Optional[Dict[str, float]]
+    """The DWA values a section holds for server_name (None: none, another server's, or unreadable:
+    said, naming source and the field)."""
     if not isinstance(section, dict) or section.get('server') != server_name:
         return None
     values = section.get('values')
     if not isinstance(values, dict):
-        return None
-    return {str(key): float(value) for key, value in values.items()}
+        return _unreadable(source, 'dwa.values', 'expected an object, read %r' % (values,), 'DWA')
+    result = {}
+    for key, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            return _unreadable(source, 'dwa.values.%s' % key, 'expected a finite number, read %r' % (value,),
+                               'DWA')
+        result[str(key)] = float(value)
+    return result
 
 
 def cpu_section(kind, snapshot):
     # type: (str, Any) -> Dict[str, Any]
-    return {'backend': kind, 'found': repr(snapshot),
-            'pickle': base64.b64encode(pickle.dumps(snapshot, protocol=2)).decode('ascii')}
+    """The 'cpu' section for a backend kind's snapshot (any object with to_dict())."""
+    return {'backend': kind, 'found': snapshot.to_dict()}
 
 
-def cpu_snapshot(section, kind):
-    # type: (Optional[Dict[str, Any]], str) -> Any
-    """The backend snapshot a section holds for backend kind (None: none, another backend's, or broken)."""
-    if not isinstance(section, dict) or section.get('backend') != kind:
+def cpu_snapshot(section, kind, source='state file'):
+    # type: (Optional[Dict[str, Any]], str, str) -> Any
+    """The backend snapshot a section holds for backend kind (None: none, another backend's, or
+    unreadable: said, naming source and the field)."""
+    if not isinstance(section, dict) or section.get('backend') != kind or kind not in SNAPSHOT_CLASSES:
         return None
     try:
-        return pickle.loads(base64.b64decode(section['pickle'].encode('ascii')))
-    except Exception as error:  # a broken section: nothing to restore from, said
-        LOG.error('state file: the CPU settings found at the first start cannot be read back: %s', error)
-        return None
+        return SNAPSHOT_CLASSES[kind].from_dict(section.get('found'), 'cpu.found')
+    except SnapshotFormatError as error:
+        return _unreadable(source, error.field, error.reason, 'CPU')
+
+
+def _unreadable(source, field, reason, what):
+    # type: (str, str, str, str) -> None
+    LOG.error('state file %s: field %s cannot be read (%s): starting without it; the robot\'s original %s '
+              'values are unknown (the values set now are taken as found)', source, field, reason, what)
+    return None

@@ -20,6 +20,9 @@ every file of an inactive policy (drivers/cpufreq/cpufreq.c show()/store()). So 
 when related_cpus answers EBUSY, when none of its related_cpus is online (<root>/cpuN/online; a CPU
 without that file, such as cpu0, cannot go offline), or when affected_cpus is empty; and EBUSY from a
 policy whose CPUs turn out offline is the policy going down, not a failed write.
+
+A snapshot (what restore() writes back) goes to and from a plain dict, JSON types and Hz only, with a
+format name and version (to_dict/from_dict), so a node killed before its restore leaves a readable file.
 """
 import errno
 import glob
@@ -27,7 +30,7 @@ import logging
 import math
 import os
 import re
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from . import _sysfs
 
@@ -36,6 +39,8 @@ LOG = logging.getLogger(__name__)
 DEFAULT_ROOT = '/sys/devices/system/cpu'
 METHODS = ('userspace', 'minmax')
 UNSUPPORTED_SETSPEED = '<unsupported>'  # what scaling_setspeed shows under other governors
+SNAPSHOT_FORMAT = 'pecc-cpufreq-snapshot'
+SNAPSHOT_VERSION = 1
 
 
 class CpuFreqError(Exception):
@@ -114,6 +119,22 @@ class PolicyState(object):
             self.policy_dir, self.governor, self.min_freq_hz, self.max_freq_hz,
             'None' if self.setspeed_hz is None else '%.0f Hz' % self.setspeed_hz)
 
+    def to_dict(self):
+        # type: () -> Dict[str, Any]
+        return {'policy_dir': self.policy_dir, 'governor': self.governor, 'min_freq_hz': self.min_freq_hz,
+                'max_freq_hz': self.max_freq_hz, 'setspeed_hz': self.setspeed_hz}
+
+    @classmethod
+    def from_dict(cls, data, where='policy'):
+        # type: (Any, str) -> PolicyState
+        """The state to_dict() gave; SnapshotFormatError names the field (where.name) that is wrong."""
+        if not isinstance(data, dict):
+            raise SnapshotFormatError(where, 'expected an object, read %r' % (data,))
+        setspeed = data.get('setspeed_hz')
+        return cls(_text_field(data, 'policy_dir', where), _text_field(data, 'governor', where),
+                   _hz_field(data, 'min_freq_hz', where), _hz_field(data, 'max_freq_hz', where),
+                   None if setspeed is None else _hz_field(data, 'setspeed_hz', where))
+
 
 class CpuFreqSnapshot(object):
     """Every active policy's settings at one moment; CpuFreq.restore() writes them back."""
@@ -130,6 +151,63 @@ class CpuFreqSnapshot(object):
 
     def __repr__(self):
         return 'CpuFreqSnapshot(%r)' % (self.policies,)
+
+    def to_dict(self):
+        # type: () -> Dict[str, Any]
+        """JSON types only, frequencies in Hz, with the format and its version."""
+        return {'format': SNAPSHOT_FORMAT, 'version': SNAPSHOT_VERSION,
+                'policies': [policy.to_dict() for policy in self.policies]}
+
+    @classmethod
+    def from_dict(cls, data, where='snapshot'):
+        # type: (Any, str) -> CpuFreqSnapshot
+        """The snapshot to_dict() gave; SnapshotFormatError names the field that is wrong."""
+        check_snapshot_format(data, SNAPSHOT_FORMAT, SNAPSHOT_VERSION, where)
+        policies = data.get('policies')
+        if not isinstance(policies, list):
+            raise SnapshotFormatError(where + '.policies', 'expected a list, read %r' % (policies,))
+        return cls([PolicyState.from_dict(policy, '%s.policies[%d]' % (where, index))
+                    for index, policy in enumerate(policies)])
+
+
+class SnapshotFormatError(ValueError):
+    """A snapshot dict (from a state file) that is not what to_dict() writes: field names the key
+    ('snapshot.policies[0].min_freq_hz'), reason what is wrong with it."""
+
+    def __init__(self, field, reason):
+        # type: (str, str) -> None
+        ValueError.__init__(self, '%s: %s' % (field, reason))
+        self.field = field
+        self.reason = reason
+
+
+def check_snapshot_format(data, name, version, where):
+    # type: (Any, str, int, str) -> None
+    """SnapshotFormatError unless data is a dict of format name and version version."""
+    if not isinstance(data, dict):
+        raise SnapshotFormatError(where, 'expected an object, read %r' % (data,))
+    if data.get('format') != name:
+        raise SnapshotFormatError(where + '.format', 'expected %r, read %r' % (name, data.get('format')))
+    if data.get('version') != version:
+        raise SnapshotFormatError(where + '.version', 'expected %d, read %r' % (version, data.get('version')))
+
+
+def _text_field(data, name, where):
+    # type: (Dict[str, Any], str, str) -> str
+    value = data.get(name)
+    if not isinstance(value, str) or not value:
+        raise SnapshotFormatError('%s.%s' % (where, name), 'expected a non-empty string, read %r' % (value,))
+    return value
+
+
+def _hz_field(data, name, where):
+    # type: (Dict[str, Any], str, str) -> float
+    value = data.get(name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+            math.isfinite(value) and value > 0):
+        raise SnapshotFormatError('%s.%s' % (where, name),
+                                  'expected a finite positive frequency [Hz], read %r' % (value,))
+    return float(value)
 
 
 class CpuFreq(object):
@@ -441,6 +519,9 @@ class CpuFreq(object):
     def _restore_policy(self, state):
         # type: (PolicyState) -> None
         policy_dir = state.policy_dir
+        if os.path.realpath(policy_dir) not in set(os.path.realpath(path) for path in self.policy_dirs):
+            # A snapshot read from a file names its own directories: only this tree's are written.
+            raise CpuFreqError('%s: not a cpufreq policy under %s; not restored' % (policy_dir, self.root))
         self._write_limits(policy_dir, hz_to_khz(state.min_freq_hz), hz_to_khz(state.max_freq_hz))
         self._set_governor(policy_dir, state.governor)
         if state.governor == 'userspace' and state.setspeed_hz is not None:

@@ -26,15 +26,18 @@ predict latency or power under NvpModel; decisions over it need a profile swept 
 (profile_sweep with the nvpmodel backend). status() says what a mode does: its id and name, the cores
 online and the measured scaling_cur_freq, beside the cap. The other way is NvpModelCpuFreq: nvpmodel only
 enters the uncapped mode with the most cores (MAXN), and cpufreq pins the frequency there.
+
+Snapshots (NvpModeState, CombinedSnapshot) go to and from plain dicts with a format and version
+(to_dict/from_dict), for the state file a node killed before its restore leaves.
 """
 import logging
 import math
 import re
 import subprocess
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from .cpufreq import DEFAULT_ROOT as DEFAULT_CPU_ROOT
-from .cpufreq import CpuFreq, CpuFreqError, CpuFreqSnapshot
+from .cpufreq import CpuFreq, CpuFreqError, CpuFreqSnapshot, SnapshotFormatError, check_snapshot_format
 
 LOG = logging.getLogger(__name__)
 
@@ -50,6 +53,9 @@ _QUERY_NAME = re.compile(r'NV Power Mode:\s*(\S+)')
 # mode: N" and "NVPM WARN: DO YOU WANT TO REBOOT NOW? enter YES/yes to confirm:" (NVIDIA forum reports,
 # JetPack 5/6), then reads stdin.
 _REBOOT_PROMPT = re.compile(r'reboot required|want to reboot', re.IGNORECASE)
+MODE_SNAPSHOT_FORMAT = 'pecc-nvpmodel-snapshot'
+COMBINED_SNAPSHOT_FORMAT = 'pecc-nvpmodel-cpufreq-snapshot'
+SNAPSHOT_VERSION = 1
 
 
 class NvpModelError(Exception):
@@ -118,6 +124,23 @@ class NvpModeState(object):
 
     def __repr__(self):
         return 'NvpModeState(%d, %r)' % (self.mode_id, self.name)
+
+    def to_dict(self):
+        # type: () -> Dict[str, Any]
+        return {'format': MODE_SNAPSHOT_FORMAT, 'version': SNAPSHOT_VERSION, 'mode_id': self.mode_id,
+                'name': self.name}
+
+    @classmethod
+    def from_dict(cls, data, where='snapshot'):
+        # type: (Any, str) -> NvpModeState
+        """The state to_dict() gave; SnapshotFormatError names the field that is wrong."""
+        check_snapshot_format(data, MODE_SNAPSHOT_FORMAT, SNAPSHOT_VERSION, where)
+        mode_id, name = data.get('mode_id'), data.get('name')
+        if isinstance(mode_id, bool) or not isinstance(mode_id, int) or mode_id < 0:
+            raise SnapshotFormatError(where + '.mode_id', 'expected a mode id >= 0, read %r' % (mode_id,))
+        if not isinstance(name, str):
+            raise SnapshotFormatError(where + '.name', 'expected a string, read %r' % (name,))
+        return cls(mode_id, name)
 
 
 class NvpModelStatus(object):
@@ -593,6 +616,18 @@ class CombinedSnapshot(object):
 
     def __repr__(self):
         return 'CombinedSnapshot(%r, %r)' % (self.mode, self.cpufreq)
+
+    def to_dict(self):
+        # type: () -> Dict[str, Any]
+        return {'format': COMBINED_SNAPSHOT_FORMAT, 'version': SNAPSHOT_VERSION, 'mode': self.mode.to_dict(),
+                'cpufreq': self.cpufreq.to_dict()}
+
+    @classmethod
+    def from_dict(cls, data, where='snapshot'):
+        # type: (Any, str) -> CombinedSnapshot
+        check_snapshot_format(data, COMBINED_SNAPSHOT_FORMAT, SNAPSHOT_VERSION, where)
+        return cls(NvpModeState.from_dict(data.get('mode'), where + '.mode'),
+                   CpuFreqSnapshot.from_dict(data.get('cpufreq'), where + '.cpufreq'))
 
 
 class NvpModelCpuFreq(object):

@@ -46,7 +46,9 @@ class TestStateAfterSigkill(unittest.TestCase):
         with open(self.state_path) as stream:
             state = json.load(stream)
         self.assertEqual(state['dwa']['values'], DWA_START)
-        self.assertIn('schedutil', state['cpu']['found'])
+        found = state['cpu']['found']   # plain JSON (no pickle): the governors and limits found, in Hz
+        self.assertEqual((found['format'], found['version']), ('pecc-cpufreq-snapshot', 1))
+        self.assertEqual([policy['governor'] for policy in found['policies']], governors)
         self.node.signal(signal.SIGKILL)
         self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
         self.node.stop()

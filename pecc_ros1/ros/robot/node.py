@@ -139,10 +139,11 @@ class PeccNode(object):
         left = self._state_left = self._state_left_by_a_node_that_did_not_finish()
         self.speed = SpeedActuator(config.speed_server, DynamicReconfigureSpeedClient,
                                    connect_timeout_s=config.speed_timeout_s, retry_max_s=config.speed_retry_max_s,
-                                   found=dwa_values(left.get('dwa'), config.speed_server),
+                                   found=dwa_values(left.get('dwa'), config.speed_server, config.state_path),
                                    before_first_write=self._keep('dwa', lambda values: dwa_section(
                                        config.speed_server, values)))
-        self.frequency = self._make_frequency_actuator(cpu_snapshot(left.get('cpu'), config.frequency_backend))
+        self.frequency = self._make_frequency_actuator(cpu_snapshot(left.get('cpu'), config.frequency_backend,
+                                                                    config.state_path))
         # The power mode and cores against the profile's (hardware.platform); in /diagnostics too.
         self.platform_warnings = platform.startup_warnings(self.profile.comments, config.cpufreq_root,
                                                            config.nvpmodel_command, config.frequency_backend)
