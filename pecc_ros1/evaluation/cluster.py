@@ -4,17 +4,22 @@ Worlds x seeds x setups grow past what one machine runs in minutes. DaskExecutor
 grid's LocalExecutor: the worker context (profile, backends, spec) is scattered to every worker once,
 each work unit becomes one task that prepares its worker with that context and runs, and the results
 come back in unit order, so the grid is the same whatever worker ran what, or when (every run depends
-only on its own seed). A progress bar advances as tasks finish.
+only on its own seed). A progress bar advances as tasks finish; Ctrl-C keeps the
+results that came back (pecc_evaluate writes them, marked partial).
 
 The scheduler is an address (tcp://host:8786, a dask-scheduler started elsewhere, its dask-workers run
 from this package's venv with the package on PYTHONPATH) or local:N, a LocalCluster of N one-thread
 worker processes started here and closed at the end. dask and distributed are imported only here and
 only when --scheduler is given (dev side; the robot never needs them).
 """
+import contextlib
 import logging
 import re
-from typing import Callable, List, Optional, Sequence, Tuple
+import signal
+import threading
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
+LOG = logging.getLogger(__name__)
 _LOCAL = re.compile(r'^local:(\d+)$')
 
 
@@ -35,6 +40,21 @@ def parse_scheduler(text):
     return None, text
 
 
+@contextlib.contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while the block starts processes (in the main thread only, where signals are
+    set): Ctrl-C reaches the whole process group, and a LocalCluster worker that took it would print a
+    traceback per process, as a pool worker would (grid._pool_worker_init)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _run_unit(context, initializer, function, unit):
     """On a worker: prepare the worker's module state from context (cheap, a few assignments), run."""
     initializer(*context)
@@ -52,13 +72,15 @@ class DaskExecutor(object):
         self.cluster = None
         self.client = None
         self._context_future = None
+        self.interrupted = False  # Ctrl-C stopped a map(): it returned what had finished
 
     def __enter__(self):
         from distributed import Client, LocalCluster
         logging.getLogger('distributed').setLevel(logging.WARNING)  # its INFO lines would drown the progress bar
         if self.workers is not None:
-            self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
-                                        dashboard_address=':0')
+            with _sigint_ignored():  # the workers inherit it: Ctrl-C is the parent's to handle
+                self.cluster = LocalCluster(n_workers=self.workers, threads_per_worker=1, processes=True,
+                                            dashboard_address=':0')
             self.client = Client(self.cluster)
         else:
             self.client = Client(self.address)
@@ -85,16 +107,32 @@ class DaskExecutor(object):
 
     def map(self, function, units, progress=None):
         # type: (Callable, Sequence, Optional[object]) -> List
+        """function over units on the cluster, results in unit order. Ctrl-C cancels the tasks not yet
+        finished and returns the results that had come back (in unit order), as LocalExecutor.map does;
+        each result is fetched as its task finishes, so what finished is here whatever the workers do
+        with the signal."""
         from distributed import as_completed
         futures = self.client.map(_run_unit, [self._context_future] * len(units), [self.initializer] * len(units),
                                   [function] * len(units), list(units), pure=False)
-        done = 0
+        index = dict((future.key, position) for position, future in enumerate(futures))
+        done = {}  # type: Dict[int, object]
         try:
-            for _ in as_completed(futures):
-                done += 1
+            for future, result in as_completed(futures, with_results=True):
+                done[index[future.key]] = result
                 if progress is not None:
-                    progress.update(done)
-            return self.client.gather(futures)
+                    progress.update(len(done))
+        except KeyboardInterrupt:
+            self.interrupted = True
+            self._cancel(futures)
         finally:
             if progress is not None:
                 progress.close()
+        return [done[position] for position in sorted(done)]
+
+    def _cancel(self, futures):
+        # type: (List) -> None
+        """Drop the unfinished tasks from the scheduler (a remote cluster would run them on)."""
+        try:
+            self.client.cancel(futures)
+        except Exception:  # the client or the cluster went with the signal: nothing left to cancel
+            LOG.debug('cancelling the unfinished tasks failed', exc_info=True)

@@ -1,13 +1,22 @@
-"""The grid on a dask.distributed LocalCluster gives the same runs as the local worker processes."""
+"""The grid on a dask.distributed LocalCluster gives the same runs as the local worker processes; Ctrl-C
+there writes what finished, marked partial."""
 import collections
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
-from pecc_ros1.evaluation import grid
+from pecc_ros1.evaluation import grid, report
 from pecc_ros1.evaluation.cluster import parse_scheduler
 from pecc_ros1.evaluation.worlds import World
 from pecc_ros1.profile import Profile
 
+from test_evaluation_bad_input import GRID, ROOT, UNIT
 from test_evaluation_fakes import FakeBackend, fake_profile
 
 pytest.importorskip('distributed')
@@ -91,3 +100,32 @@ def test_run_grid_starts_and_closes_its_own_local_cluster():
     local = grid.run_grid(spec, fake_profile(), backend=FakeBackend(), jobs=1)
     on_cluster = grid.run_grid(spec, fake_profile(), backend=FakeBackend(), scheduler='local:1')
     assert _comparable(on_cluster) == _comparable(local)
+
+
+def test_ctrl_c_on_a_cluster_writes_what_finished_marked_partial(tmp_path):
+    """As the local path does (test_evaluation_bad_input): a real SIGINT to the process group while a
+    LocalCluster worker is stuck in a run; the workers ignore it, pecc_evaluate writes what came back."""
+    profile_csv, out, marker = str(tmp_path / 'profile.csv'), str(tmp_path / 'out'), str(tmp_path / 'blocked')
+    fake_profile().write_csv(profile_csv)
+    code = ('import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler)\n'
+            'from test_evaluation_bad_input import BlockingBackend\n'
+            'from pecc_ros1.evaluation import cli\n'
+            'sys.exit(cli.main(sys.argv[1:], backend=BlockingBackend(2, %r)))\n' % marker)
+    environment = dict(os.environ, PYTHONPATH=os.pathsep.join([UNIT, ROOT]))
+    process = subprocess.Popen([sys.executable, '-c', code, '--out', out, '--profile', profile_csv,
+                                '--scheduler', 'local:1'] + GRID, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               universal_newlines=True, start_new_session=True, env=environment)
+    deadline = time.time() + 90.0
+    while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    assert os.path.exists(marker), process.communicate()
+    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the whole foreground group, workers included
+    stdout, stderr = process.communicate(timeout=90)
+    assert process.returncode == 130, stderr
+    assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
+    assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
+    summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
+    assert summary['partial'] is True
+    # What had come back when the signal came (seeds 0 and 1 may or may not have), never seed 2's.
+    assert summary['controllers'].get('EE', {}).get('runs', 0) in (0, 3, 6)
+    assert 'Partial: the grid was interrupted' in io.open(os.path.join(out, report.REPORT_MD), encoding='utf-8').read()
