@@ -8,7 +8,11 @@ float64 energy_consumed_j # E_consumed since the task started
 float64 energy_available_j  # E_avail = E_b - E_consumed
 float64 remaining_distance_m  # d_r along the current global plan
 float64 budget_j_per_m    # E_bpm = E_avail / d_r
-float64 f_hz              # chosen CPU frequency
+float64 f_hz              # chosen CPU frequency (under nvpmodel: the chosen mode's cap, a limit)
+string nvpmodel_mode      # the nvpmodel mode the robot runs (name); empty under cpufreq or without a backend
+int32 nvpmodel_mode_id    # its id; -1 under cpufreq or without a backend
+int32 cpu_cores_online    # CPUs online (cpuN/online); -1 when unknown
+float64 cpu_cur_freq_hz   # measured scaling_cur_freq of the first active policy [Hz]; NaN when unknown
 float64 s_max_mps         # chosen speed cap
 float64 s_max_confirmed_mps  # the speed cap DWA last confirmed holding, min(max_vel_x, max_vel_trans); NaN before DWA was reached
 float64 predicted_j_per_m # P^e / s_max of the chosen pair x the task's measured/predicted ratio so far (every mode)

@@ -73,6 +73,7 @@ class FrequencyActuator(object):
         self.writes = 0
         self.restores = 0
         self.backend_status = None  # type: Optional[str]  # nvpmodel: mode, cores online, measured frequency
+        self.backend_fields = {}  # type: Dict[str, Any]  # the same as status().as_dict() (~status)
         self._touched = False  # a write was attempted since the last restore
         self._found = found
         self._before_first_write = before_first_write
@@ -160,7 +161,8 @@ class FrequencyActuator(object):
         with self._lock:
             return {'backend': self.kind, 'enabled': self.enabled, 'error': self.disabled_reason,
                     'requested_f_hz': self.requested_f_hz, 'applied_f_hz': self.applied_f_hz,
-                    'writes': self.writes, 'restores': self.restores, 'backend_status': self.backend_status}
+                    'writes': self.writes, 'restores': self.restores, 'backend_status': self.backend_status,
+                    'backend_fields': dict(self.backend_fields)}
 
     # ------------------------------------------------------------------ worker
     def _handle(self, request):
@@ -187,19 +189,25 @@ class FrequencyActuator(object):
         LOG.info('CPU frequency %.4g GHz applied (%s, asked %.4g GHz)', applied_f_hz / 1e9, self.kind, f_hz / 1e9)
         self._refresh_status()
 
+    def refresh_status(self):
+        # type: () -> None
+        """Re-read what the backend runs (cpufreq: a few sysfs reads), for a caller outside the control loop."""
+        self._refresh_status()
+
     def _refresh_status(self):
         # type: () -> None
-        """What an nvpmodel backend runs now (mode, cores online, measured scaling_cur_freq), read in the
+        """What the backend runs now (nvpmodel: mode; cores online, measured scaling_cur_freq), read in the
         worker or at start, never in the control loop; a backend without status() has none."""
         status = getattr(self.backend, 'status', None)
         if status is None:
             return
         try:
-            text = status().describe()
+            found = status()
+            text, fields = found.describe(), found.as_dict()
         except BACKEND_ERRORS as error:
-            text = 'unknown: %s' % error
+            text, fields = 'unknown: %s' % error, {}
         with self._lock:
-            self.backend_status = text
+            self.backend_status, self.backend_fields = text, fields
 
     def _restore(self):
         # type: () -> None

@@ -210,6 +210,42 @@ def _hz_field(data, name, where):
     return float(value)
 
 
+class CpuFreqStatus(object):
+    """What the CPU runs under cpufreq: the CPUs online, the measured frequency (scaling_cur_freq of the
+    first active policy [Hz], governor and thermal caps included) and its cap (scaling_max_freq [Hz]).
+    Same face as nvpmodel's NvpModelStatus, with no mode (id -1, name '')."""
+
+    __slots__ = ('online_cpus', 'cur_freq_hz', 'cap_hz')
+    mode_id = -1
+    name = ''
+
+    def __init__(self, online_cpus, cur_freq_hz, cap_hz):
+        # type: (List[int], float, float) -> None
+        self.online_cpus = online_cpus
+        self.cur_freq_hz = cur_freq_hz
+        self.cap_hz = cap_hz
+
+    @property
+    def cores_online(self):
+        # type: () -> int
+        return len(self.online_cpus)
+
+    def as_dict(self):
+        # type: () -> Dict[str, object]
+        return {'mode_id': self.mode_id, 'mode': self.name, 'cores_online': self.cores_online,
+                'online_cpus': self.online_cpus, 'cur_freq_hz': self.cur_freq_hz, 'cap_hz': self.cap_hz}
+
+    def describe(self):
+        # type: () -> str
+        """'cpufreq: 8 cores online (0,...,7), running 1.19 GHz (scaling_cur_freq), cap 2.266 GHz'."""
+        return 'cpufreq: %d cores online (%s), running %.4g GHz (scaling_cur_freq), cap %.4g GHz' % (
+            self.cores_online, ','.join(str(cpu) for cpu in self.online_cpus), self.cur_freq_hz / 1e9,
+            self.cap_hz / 1e9)
+
+    def __repr__(self):
+        return 'CpuFreqStatus(%s)' % self.describe()
+
+
 class CpuFreq(object):
     """Sets one CPU frequency on every cpufreq policy under root, and puts the old settings back.
 
@@ -430,6 +466,14 @@ class CpuFreq(object):
         """scaling_cur_freq of the first active policy [Hz] (what the kernel last set, thermal caps included)."""
         policy_dir = self.active_policy_dirs()[0]
         return khz_to_hz(self._read_khz(self._path(policy_dir, 'scaling_cur_freq')))
+
+    def status(self):
+        # type: () -> CpuFreqStatus
+        """The CPUs online, the measured frequency and the cap of the first active policy (a few sysfs reads)."""
+        policy_dir = self.active_policy_dirs()[0]
+        return CpuFreqStatus(self.online_cpus(),
+                             khz_to_hz(self._read_khz(self._path(policy_dir, 'scaling_cur_freq'))),
+                             khz_to_hz(self._read_khz(self._path(policy_dir, 'scaling_max_freq'))))
 
     # ------------------------------------------------------------------ writing
     def _write_limits(self, policy_dir, min_khz, max_khz):

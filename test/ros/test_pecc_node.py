@@ -22,6 +22,7 @@ from std_msgs.msg import Float64
 import pecc_fixtures as fx
 from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.decide import choose_ee, choose_fixed, choose_pecc
+from pecc_ros1.hardware.nvpmodel import load_nvpmodel_conf
 from pecc_ros1.srv import SetBudget
 
 RD_DES_M = 0.5
@@ -126,6 +127,7 @@ class TestModes(unittest.TestCase):
         # min_vel_* stay at what DWA had (0.45 / 0.5): below the cap.
         self.assertEqual(fx.dwa_values(world.observer)[2:], (0.45, 0.5))
         self.assertEqual(fx.policy_files(world.cpu_root, 'scaling_governor'), ['userspace'] * 4)
+        self.check_status_reports_what_cpufreq_runs(world, status.f_hz)
         time.sleep(2.0)
         world.move_base.finish('g1', GoalStatus.SUCCEEDED)
         record = world.wait_ledger(1)[-1]
@@ -147,6 +149,27 @@ class TestModes(unittest.TestCase):
         for name in ('cpu', 'gpu', 'battery'):
             self.assertGreater(record['rails'][name]['samples'], 20)
             self.assertEqual(record['rails'][name]['dropped_invalid'], 0)
+
+    def check_status_reports_what_cpufreq_runs(self, world, f_hz):
+        """~status carries the measured scaling_cur_freq and the CPUs online, not the chosen f as if it ran:
+        a kernel throttling policy0 below the pin and cpu7 going offline show up, f_hz stays the choice."""
+        throttled_khz = 1036800
+        cur_freq = os.path.join(world.cpu_root, 'cpufreq', 'policy0', 'scaling_cur_freq')
+        cpu7 = os.path.join(world.cpu_root, 'cpu7', 'online')
+        fx.wait_for(lambda: world.observer.status.cpu_cores_online == 8, 5.0, '8 cores online in ~status')
+        with open(cur_freq, 'w') as stream:
+            stream.write('%d\n' % throttled_khz)
+        with open(cpu7, 'w') as stream:
+            stream.write('0\n')
+        try:
+            fx.wait_for(lambda: world.observer.status.cpu_cur_freq_hz == throttled_khz * 1e3
+                        and world.observer.status.cpu_cores_online == 7, 5.0, 'the measured state in ~status')
+        finally:
+            with open(cpu7, 'w') as stream:
+                stream.write('1\n')
+        status = world.observer.status
+        self.assertEqual(status.f_hz, f_hz, 'the chosen frequency stays what was chosen')
+        self.assertEqual((status.nvpmodel_mode, status.nvpmodel_mode_id), ('', -1), 'cpufreq has no mode')
 
     def test_02_ee_via_the_dynparam_cli_and_the_set_budget_service(self):
         world = self.world
@@ -313,6 +336,14 @@ class TestNvpmodel(unittest.TestCase):
             mode = 3 if status.f_hz <= 1200000000.0 else 0  # the mode with the smallest cap >= f
             fx.wait_for(lambda: fs.fake_nvpmodel_mode(script) == mode, 10.0, 'nvpmodel -m %d' % mode)
             self.assertIn(['-m', str(mode), '-f', conf], fs.fake_nvpmodel_calls(script))
+            # ~status: the mode the robot runs, its cores online and the measured frequency (not the cap).
+            modes = {power_mode.mode_id: power_mode for power_mode in load_nvpmodel_conf(conf)[0]}
+            fx.wait_for(lambda: world.observer.status.nvpmodel_mode_id == mode, 10.0, 'mode %d in ~status' % mode)
+            status = world.observer.status
+            self.assertEqual(status.nvpmodel_mode, modes[mode].name)
+            self.assertEqual(status.cpu_cores_online, modes[mode].online_cores)
+            measured_khz = fx.read_policy(cpu_root, 'policy0', 'scaling_cur_freq')
+            self.assertEqual(status.cpu_cur_freq_hz, float(measured_khz) * 1e3)
             world.node.signal(signal.SIGINT)
             self.assertEqual(world.node.wait(15.0), 0, world.node.output())
             self.assertEqual(fs.fake_nvpmodel_mode(script), 2, 'the mode found at start')

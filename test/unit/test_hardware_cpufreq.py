@@ -403,3 +403,30 @@ def test_garbage_in_scaling_cur_freq_is_an_error(cpu_root):
     write(cpu_root, 'policy0', 'scaling_cur_freq', '')
     with pytest.raises(CpuFreqError, match='scaling_cur_freq'):
         CpuFreq(cpu_root).current_frequency_hz()
+
+
+# ---------------------------------------------------------------------- status (issue 15 item 3)
+def test_status_reports_the_measured_frequency_and_the_cores_online_not_the_pin(cpu_root):
+    backend = CpuFreq(cpu_root)
+    backend.set_frequency(XAVIER_HZ[-3])
+    write(cpu_root, 'policy0', 'scaling_cur_freq', fs.XAVIER_CARMEL_FREQUENCIES_KHZ[4])  # the kernel throttled
+    with open(os.path.join(cpu_root, 'cpu5', 'online'), 'w') as handle:
+        handle.write('0\n')
+    status = backend.status()
+    assert status.cur_freq_hz == XAVIER_HZ[4] != XAVIER_HZ[-3]
+    assert (status.cores_online, status.online_cpus) == (7, [0, 1, 2, 3, 4, 6, 7])
+    assert status.cap_hz == XAVIER_HZ[-1]
+    assert status.as_dict() == {'mode_id': -1, 'mode': '', 'cores_online': 7, 'online_cpus': [0, 1, 2, 3, 4, 6, 7],
+                                'cur_freq_hz': XAVIER_HZ[4], 'cap_hz': XAVIER_HZ[-1]}
+    assert 'running %.4g GHz (scaling_cur_freq)' % (XAVIER_HZ[4] / 1e9) in status.describe()
+
+
+def test_the_frequency_actuator_carries_the_cpufreq_status_for_status_messages(cpu_root):
+    from pecc_ros1.actuators.frequency import FrequencyActuator
+    actuator = FrequencyActuator(CpuFreq(cpu_root), 'cpufreq')
+    actuator.start()
+    assert actuator.state()['backend_fields']['cores_online'] == 8
+    write(cpu_root, 'policy0', 'scaling_cur_freq', fs.XAVIER_CARMEL_FREQUENCIES_KHZ[2])
+    actuator.refresh_status()
+    assert actuator.state()['backend_fields']['cur_freq_hz'] == XAVIER_HZ[2]
+    assert actuator.shutdown(2.0)

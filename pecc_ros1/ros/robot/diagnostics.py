@@ -173,12 +173,14 @@ class PeccDiagnostics(object):
         elif state['backend'] == 'none':
             stat.summary(OK, 'backend none: frequencies are decided and published only')
         elif state['applied_f_hz'] is not None:
-            stat.summary(OK, '%.4g GHz applied (%s)' % (state['applied_f_hz'] / 1e9, state['backend']))
+            stat.summary(OK, '%s applied (%s)%s' % (_applied(state), state['backend'], _running(state)))
         else:
-            stat.summary(OK, 'settings found at start in force (%s)' % state['backend'])
+            stat.summary(OK, 'settings found at start in force (%s)%s' % (state['backend'], _running(state)))
         for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores'):
             stat.add(key, state[key])
-        if state.get('backend_status'):   # nvpmodel: the mode, the cores online, the measured frequency
+        for key, value in sorted(state.get('backend_fields', {}).items()):
+            stat.add(key, value)
+        if state.get('backend_status'):   # the mode (nvpmodel), the cores online, the measured frequency
             stat.add('running', state['backend_status'])
         for warning in getattr(self.node, 'platform_warnings', ()):
             stat.mergeSummary(WARN, warning)
@@ -207,3 +209,24 @@ class PeccDiagnostics(object):
                     'predicted_energy_at_arrival_j', 'forecast_ebu', 'reserve_needed', 'epsilon_j_per_m'):
             stat.add(key, status[key])
         return stat
+
+
+def _applied(state):
+    # type: (dict) -> str
+    """'1.42 GHz' (cpufreq pins it), 'cap 1.42 GHz' (nvpmodel: the mode's cap, a limit)."""
+    text = '%.4g GHz' % (state['applied_f_hz'] / 1e9)
+    return 'cap ' + text if state['backend'] == 'nvpmodel' else text
+
+
+def _running(state):
+    # type: (dict) -> str
+    """', mode MODE_15W (2), 4 cores online, running 1.19 GHz measured' from the backend's status."""
+    fields = state.get('backend_fields') or {}
+    parts = []
+    if fields.get('mode'):
+        parts.append('mode %s (%s)' % (fields['mode'], fields.get('mode_id')))
+    if fields.get('cores_online') is not None:
+        parts.append('%d cores online' % fields['cores_online'])
+    if fields.get('cur_freq_hz') is not None:
+        parts.append('running %.4g GHz measured' % (fields['cur_freq_hz'] / 1e9))
+    return ''.join(', ' + part for part in parts)

@@ -530,6 +530,8 @@ class PeccNode(object):
 
     # ------------------------------------------------------------------ outputs
     def _status_tick(self):
+        if self.config.frequency_backend == 'cpufreq':
+            self.frequency.refresh_status()  # a few sysfs reads, outside the lock (nvpmodel: at each write)
         self.publish_status()
         self.markers.maybe_publish()
         self.diagnostics.maybe_publish(rospy.get_time())
@@ -545,6 +547,7 @@ class PeccNode(object):
             status['ledger_error'] = self.ledger is not None and self.ledger.state()['failing']
             status['s_max_confirmed_mps'] = math.nan if confirmed_mps is None else confirmed_mps
             status.update(self.battery.status_fields(rospy.get_time()))
+        status.update(_backend_status_fields(self.frequency.state()['backend_fields']))
         msg = PeccStatus()
         msg.header.stamp = rospy.Time.now()
         for name, slot_type in zip(msg.__slots__, msg._slot_types):
@@ -557,6 +560,8 @@ class PeccNode(object):
                 value = bool(value)
             elif slot_type == 'string':
                 value = str(value)
+            elif slot_type == 'int32':
+                value = int(value)
             setattr(msg, name, value)
         self.status_pub.publish(msg)
 
@@ -588,6 +593,15 @@ class PeccNode(object):
         log = rospy.logwarn if not complete else rospy.loginfo
         log('pecc_node shut down: DWA %s; CPU frequency %s%s', speed, frequency,
             '' if complete or self.state is None else '; %s kept for the next start' % self.config.state_path)
+
+
+def _backend_status_fields(fields):
+    # type: (Dict) -> Dict
+    """~status's view of what the frequency backend runs (FrequencyActuator.backend_fields)."""
+    cores, cur_hz = fields.get('cores_online'), fields.get('cur_freq_hz')
+    return {'nvpmodel_mode': fields.get('mode') or '', 'nvpmodel_mode_id': fields.get('mode_id', -1),
+            'cpu_cores_online': -1 if cores is None else cores,
+            'cpu_cur_freq_hz': math.nan if cur_hz is None else cur_hz}
 
 
 def main():
