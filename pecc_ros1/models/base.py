@@ -61,7 +61,7 @@ def resolve_model_class(spec, require_fit=False):
         raise ModelError("model spec %r: expected 'module:Class', e.g. %r" % (spec, DEFAULT_MODEL_SPEC))
     try:
         module = importlib.import_module(module_name)
-    except ImportError as error:
+    except (ImportError, TypeError) as error:  # TypeError: a relative name ('.mlp')
         raise ModelError('model spec %r: cannot import module %s: %s' % (spec, module_name, error))
     model_class = getattr(module, class_name, None)
     if model_class is None:

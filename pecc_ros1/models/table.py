@@ -26,7 +26,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError
-from pecc_ros1.models.base import DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked
+from pecc_ros1.models.base import (DEFAULT_MODEL_SPEC, ModelError, check_model, load_model, predict_checked,
+                                   resolve_model_class)
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ, F_WINDOW_HZ, MAX_SPEED_CAPS, MIN_PLAUSIBLE_F_HZ, PAPER_S_RANGE_MPS
 from pecc_ros1.profile import Profile, rails_comment
 
@@ -108,11 +109,24 @@ def load_models_dir(directory, model_spec=None):
         if not os.path.exists(path):
             raise TableError('%s: missing (the %s model%s)' % (
                 path, target, ', listed in %s' % REPORT_FILE if report is not None else ''))
-        spec = model_spec or (report['model_specs'].get(target) if report is not None else None) or DEFAULT_MODEL_SPEC
-        model = load_model(spec, path)
+        model = load_model(_model_spec(directory, target, report, model_spec, path), path)
         check_model(model, path, expected_target=target)
         models[target], files[target] = model, path
     return ModelSet(directory, models, files, report)
+
+
+def _model_spec(directory, target, report, model_spec, path):
+    # type: (str, str, Optional[Dict[str, Any]], Optional[str], str) -> str
+    """The class spec for target's model, checked to resolve; a bad one is a ModelError naming where it
+    was given: the report's field model_specs.<target>, else the model file."""
+    reported = report['model_specs'].get(target) if report is not None and not model_spec else None
+    spec = model_spec or reported or DEFAULT_MODEL_SPEC
+    try:
+        resolve_model_class(spec)
+    except ModelError as error:
+        where = '%s: field model_specs.%s' % (os.path.join(directory, REPORT_FILE), target) if reported else path
+        raise ModelError('%s: %s' % (where, error))
+    return spec
 
 
 def read_training_report(path):

@@ -119,3 +119,16 @@ def test_an_integer_too_large_for_a_float_in_the_model_is_a_model_error(tmp_path
         MlpModel.load(path)
     assert_reader_error(caught.value, path)
     assert 'JSON' not in str(caught.value)
+
+
+@pytest.mark.parametrize('spec', ['pecc_ros1.models1e308MlpModel', 'nanc_ros1.models.mlp:MlpModel',
+                                  '.mlp:MlpModel', 'pecc_ros1.models.mlp:NoSuchModel'])
+def test_a_bad_model_spec_in_the_report_is_a_model_error_naming_its_field(tmp_path, spec):
+    hb.write_models_dir(str(tmp_path), with_speed=False)
+    report = json.loads(REPORT.decode('utf-8'))
+    report['model_specs']['rd_m'] = spec
+    path = write(tmp_path, REPORT_FILE, json.dumps(report).encode('utf-8'))
+    with pytest.raises(ModelError) as caught:
+        load_models_dir(str(tmp_path))
+    assert_reader_error(caught.value, path)
+    assert 'field model_specs.rd_m' in str(caught.value) and repr(spec) in str(caught.value)
