@@ -7,6 +7,9 @@ simulated robot. So metering, remaining distance, the policies and the ledger be
 Flow per tick: stale rails are estimated, d_r is computed from the last pose on the current plan, the
 policy may return a new Decision (the caller actuates it and reports failures with
 report_actuator_error), and status() reflects the state for ~status and /diagnostics.
+
+A regeneration rail (<rail>_REGEN, the INA260's power flowing back while braking) among the rail names is
+metered on its own: the ledger's regen_energy_j per task, never subtracted from or added to energy_j.
 """
 import logging
 import math
@@ -15,6 +18,7 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 from pecc_ros1.calibration import PerMetreCalibration
 from pecc_ros1.decide import Decision
 from pecc_ros1.energy import EnergyMeter
+from pecc_ros1.hardware.rail_sets import is_regeneration_rail
 from pecc_ros1.ledger import TaskLedger
 from pecc_ros1.policy import ControlState, Policy, Settings, make_policy
 from pecc_ros1.profile import Profile
@@ -35,6 +39,7 @@ class Task(object):
         self.start_energy_j = float(start_energy_j)
         self.start_travelled_m = float(start_travelled_m)
         self.start_estimated_j = float(start_estimated_j)
+        self.start_regen_j = 0.0  # the regeneration meter's energy at the start [J]
         self.initial_plan_length_m = None  # type: Optional[float]
         self.plans = 0
         self.decision_log = []  # type: List[Dict]
@@ -47,8 +52,15 @@ class TaskController(object):
         self.profile = profile
         self.settings = settings
         self.default_budget_j = float(default_budget_j)
-        self.meter = EnergyMeter(rail_names, stale_after_s=stale_after_s, max_power_w=max_power_w,
+        names = list(rail_names)
+        self.meter = EnergyMeter([name for name in names if not is_regeneration_rail(name)],
+                                 stale_after_s=stale_after_s, max_power_w=max_power_w,
                                  first_sample_grace_s=first_sample_grace_s)
+        # Energy returned while braking: its own figure. Never estimated when silent (update() is not
+        # called on it): a regeneration rail that says nothing returned nothing.
+        regen_names = [name for name in names if is_regeneration_rail(name)]
+        self.regen_meter = EnergyMeter(regen_names, stale_after_s=stale_after_s, max_power_w=max_power_w) \
+            if regen_names else None  # type: Optional[EnergyMeter]
         self.plan = PlanTracker()
         self.odometer = OdometerFromPoses()
         # ledger: any object with append(record) (pecc_node's LedgerWriter); else a TaskLedger on ledger_path.
@@ -66,7 +78,10 @@ class TaskController(object):
     # ------------------------------------------------------------------ sensors
     def on_rail_sample(self, rail, stamp_s, power_w, received_s=None):
         # type: (str, float, float, Optional[float]) -> bool
-        """One rail sample; received_s: the clock when it arrived (see EnergyMeter.add_sample)."""
+        """One rail sample; received_s: the clock when it arrived (see EnergyMeter.add_sample). A
+        regeneration rail's goes to the regeneration meter."""
+        if self.regen_meter is not None and rail in self.regen_meter.rails:
+            return self.regen_meter.add_sample(rail, stamp_s, power_w, received_s)
         return self.meter.add_sample(rail, stamp_s, power_w, received_s)
 
     def on_plan(self, points_xy):
@@ -122,6 +137,8 @@ class TaskController(object):
         self.pending_budget_j = None
         self.task = Task(task_id, now_s, budget_j, self.meter.energy_j, self.odometer.travelled_m,
                          self.meter.estimated_energy_j)
+        if self.regen_meter is not None:
+            self.task.start_regen_j = self.regen_meter.energy_j
         if self.plan.has_plan:
             # The plan of this goal may have arrived just before the goal's acceptance was seen.
             self.task.initial_plan_length_m = self.plan.plan_length_m
@@ -170,6 +187,8 @@ class TaskController(object):
         if not (math.isfinite(stale_after_s) and stale_after_s > 0.0):
             raise ValueError('stale_after_s %r: must be a finite positive number of seconds' % (stale_after_s,))
         self.meter.stale_after_s = float(stale_after_s)
+        if self.regen_meter is not None:
+            self.regen_meter.stale_after_s = float(stale_after_s)
 
     def _restart_policy(self, now_s):
         if self.task is not None:
@@ -197,6 +216,8 @@ class TaskController(object):
         """Advance metering and ask the policy; returns a decision to actuate, or None to hold."""
         predicted_power_w = None if self.applied is None else self.applied.power_w
         self.meter.update(now_s, predicted_power_w)
+        if self.regen_meter is not None:
+            self.regen_meter.observe_clock(now_s)  # a clock reset restarts its integration too
         if self.last_pose is not None:
             distance = self.plan.remaining_distance_m(*self.last_pose)
             if distance is not None:
@@ -302,7 +323,7 @@ class TaskController(object):
         task = self.task
         assert task is not None, 'a record of no task'
         energy_j = self.energy_consumed_j()
-        return {
+        record = {
             'task_id': task.task_id,
             'mode': self.settings.mode,
             'rd_des_m': self.settings.rd_des_m,
@@ -322,3 +343,7 @@ class TaskController(object):
             'decisions': task.decision_log,
             'rails': self.meter.counters(),
         }
+        if self.regen_meter is not None:
+            record['regen_energy_j'] = self.regen_meter.energy_j - task.start_regen_j
+            record['regen_rails'] = self.regen_meter.counters()
+        return record

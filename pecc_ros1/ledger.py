@@ -5,6 +5,9 @@ write that fails (disk full, permission) keeps the record in memory and is retri
 so nothing measured is lost while the process lives. LedgerWriter puts the writing in a thread of its
 own behind a bounded queue, so a disk that fails or blocks (a hung mount, a FIFO) never holds the
 caller; at close, what could not be written goes to a fallback file.
+
+A record's energy_j is what the task drew; with a regeneration rail (MOTORS_REGEN) the energy returned
+while braking is its own figure, regen_energy_j (and regen_rails, its counters), never netted into energy_j.
 """
 import collections
 import io
