@@ -82,7 +82,8 @@ class StateFile(object):
 
 
 # The snapshot class of each frequency backend kind (actuators.frequency.make_frequency_backend).
-SNAPSHOT_CLASSES = {'cpufreq': CpuFreqSnapshot, 'nvpmodel': NvpModeState, 'nvpmodel_cpufreq': CombinedSnapshot}
+SNAPSHOT_CLASSES = {'cpufreq': CpuFreqSnapshot, 'nvpmodel': NvpModeState,
+                    'nvpmodel_cpufreq': CombinedSnapshot}  # type: Dict[str, Any]
 
 
 def dwa_section(server_name, values):
@@ -98,12 +99,13 @@ def dwa_values(section, server_name, source='state file'):
         return None
     values = section.get('values')
     if not isinstance(values, dict):
-        return _unreadable(source, 'dwa.values', 'expected an object, read %r' % (values,), 'DWA')
+        _unreadable(source, 'dwa.values', 'expected an object, read %r' % (values,), 'DWA')
+        return None
     result = {}
     for key, value in values.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            return _unreadable(source, 'dwa.values.%s' % key, 'expected a finite number, read %r' % (value,),
-                               'DWA')
+            _unreadable(source, 'dwa.values.%s' % key, 'expected a finite number, read %r' % (value,), 'DWA')
+            return None
         result[str(key)] = float(value)
     return result
 
@@ -123,11 +125,11 @@ def cpu_snapshot(section, kind, source='state file'):
     try:
         return SNAPSHOT_CLASSES[kind].from_dict(section.get('found'), 'cpu.found')
     except SnapshotFormatError as error:
-        return _unreadable(source, error.field, error.reason, 'CPU')
+        _unreadable(source, error.field, error.reason, 'CPU')
+        return None
 
 
 def _unreadable(source, field, reason, what):
     # type: (str, str, str, str) -> None
     LOG.error('state file %s: field %s cannot be read (%s): starting without it; the robot\'s original %s '
               'values are unknown (the values set now are taken as found)', source, field, reason, what)
-    return None
