@@ -202,12 +202,22 @@ def _text_field(data, name, where):
 
 def _hz_field(data, name, where):
     # type: (Dict[str, Any], str, str) -> float
-    value = data.get(name)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
-            math.isfinite(value) and value > 0):
+    value = data.get(name)  # type: Any
+    if not (is_finite_number(value) and value > 0):
         raise SnapshotFormatError('%s.%s' % (where, name),
                                   'expected a finite positive frequency [Hz], read %r' % (value,))
     return float(value)
+
+
+def is_finite_number(value):
+    # type: (Any) -> bool
+    """A JSON number a float holds finitely: not a bool, NaN, infinity, nor an integer past 1e308."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 class CpuFreqStatus(object):

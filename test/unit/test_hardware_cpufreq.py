@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from pecc_ros1.hardware import _sysfs
 from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.cpufreq import (CpuFreq, CpuFreqError, CpuFreqPermissionError, CpuFreqSnapshot,
-                                        discover_policy_dirs)
+                                        SnapshotFormatError, discover_policy_dirs)
 
 XAVIER_HZ = [khz * 1000.0 for khz in fs.XAVIER_CARMEL_FREQUENCIES_KHZ]
 POLICIES = ('policy0', 'policy2', 'policy4', 'policy6')
@@ -430,3 +430,14 @@ def test_the_frequency_actuator_carries_the_cpufreq_status_for_status_messages(c
     actuator.refresh_status()
     assert actuator.state()['backend_fields']['cur_freq_hz'] == XAVIER_HZ[2]
     assert actuator.shutdown(2.0)
+
+
+@pytest.mark.parametrize('value', [10 ** 400, float('nan'), True, 0, '2265600000'],
+                         ids=['past_1e308', 'nan', 'bool', 'zero', 'text'])
+def test_a_snapshot_frequency_that_is_no_finite_float_is_a_format_error(tmp_path, value):
+    """A state file's JSON may hold an integer past 1e308: a SnapshotFormatError, not OverflowError."""
+    data = CpuFreq(fs.make_xavier_cpufreq_tree(str(tmp_path))).snapshot().to_dict()
+    data['policies'][0]['max_freq_hz'] = value
+    with pytest.raises(SnapshotFormatError) as caught:
+        CpuFreqSnapshot.from_dict(data, 'cpu.found')
+    assert caught.value.field == 'cpu.found.policies[0].max_freq_hz'
