@@ -12,12 +12,11 @@ original values then unknown.
 """
 import json
 import logging
-import math
 import os
 import threading
 from typing import Any, Dict, Optional
 
-from pecc_ros1.hardware.cpufreq import CpuFreqSnapshot, SnapshotFormatError
+from pecc_ros1.hardware.cpufreq import CpuFreqSnapshot, SnapshotFormatError, is_finite_number
 from pecc_ros1.hardware.nvpmodel import CombinedSnapshot, NvpModeState
 
 LOG = logging.getLogger(__name__)
@@ -103,7 +102,7 @@ def dwa_values(section, server_name, source='state file'):
         return None
     result = {}
     for key, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        if not is_finite_number(value):  # an integer past 1e308 too (math.isfinite: OverflowError)
             _unreadable(source, 'dwa.values.%s' % key, 'expected a finite number, read %r' % (value,), 'DWA')
             return None
         result[str(key)] = float(value)

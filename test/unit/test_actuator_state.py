@@ -102,8 +102,9 @@ def test_a_pickle_left_by_an_older_node_is_never_unpickled(tmp_path, caplog):
     assert 'cpu.found' in caplog.text
 
 
-def test_unreadable_dwa_values_are_said(caplog):
-    section = {'server': '/move_base/DWAPlannerROS', 'values': {'max_vel_x': 'NaN?'}}
+@pytest.mark.parametrize('value', ['NaN?', 10 ** 400], ids=['text', 'past_1e308'])
+def test_unreadable_dwa_values_are_said(caplog, value):
+    section = {'server': '/move_base/DWAPlannerROS', 'values': {'max_vel_x': value}}
     with caplog.at_level(logging.ERROR):
         assert dwa_values(section, '/move_base/DWAPlannerROS', 'state.json') is None
     assert 'dwa.values.max_vel_x' in caplog.text and 'original DWA values are unknown' in caplog.text
