@@ -98,10 +98,19 @@ def check_choice(value, choices, param):
     return text
 
 
+def _float(value):
+    # type: (Any) -> float
+    """float(value), an integer past 1e308 taken as +-inf: refused as not finite, not an OverflowError."""
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf if value > 0 else -math.inf
+
+
 def check_positive(value, param):
     # type: (Any, str) -> float
     try:
-        number = float(value)
+        number = _float(value)
     except (TypeError, ValueError):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     if not (math.isfinite(number) and number > 0):
@@ -114,7 +123,7 @@ def check_non_negative(value, param):
     if isinstance(value, bool):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     try:
-        number = float(value)
+        number = _float(value)
     except (TypeError, ValueError):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     if not (math.isfinite(number) and number >= 0):
@@ -147,7 +156,7 @@ def check_in_range(value, param, low, high, low_open=False, high_open=False, mea
     if isinstance(value, bool):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     try:
-        number = float(value)
+        number = _float(value)
     except (TypeError, ValueError):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
     above_low = number > low if low_open else number >= low
@@ -230,7 +239,7 @@ def check_reconfigure(config):
             continue
         value = config[name]
         try:
-            finite = not isinstance(value, bool) and math.isfinite(float(value))
+            finite = not isinstance(value, bool) and math.isfinite(_float(value))
         except (TypeError, ValueError):
             finite = False
         if not finite:

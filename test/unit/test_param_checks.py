@@ -40,12 +40,12 @@ def test_choices_and_positive_numbers():
     with pytest.raises(ConfigError, match='~pose_source'):
         check_choice('odom', ('tf', 'auto'), '~pose_source')
     assert check_positive('2.5', '~rate') == 2.5
-    for bad in (0, -1, float('nan'), float('inf'), 'fast', None):
+    for bad in (0, -1, float('nan'), float('inf'), 'fast', None, 10 ** 400):   # 10 ** 400: no float holds it
         with pytest.raises(ConfigError, match='~rate'):
             check_positive(bad, '~rate')
     assert check_non_negative(0, '~s_max_ceiling_mps') == 0.0
     assert check_non_negative('1.2', '~s_max_ceiling_mps') == 1.2
-    for bad in (-0.1, float('nan'), float('inf'), 'fast', None, True):
+    for bad in (-0.1, float('nan'), float('inf'), 'fast', None, True, -10 ** 400, 10 ** 400):
         with pytest.raises(ConfigError, match='~s_max_ceiling_mps'):
             check_non_negative(bad, '~s_max_ceiling_mps')
 
@@ -92,7 +92,7 @@ def test_a_range_open_or_closed_at_each_end():
     with pytest.raises(ConfigError, match=r'~cal_margin: a fraction of the budget in \[0, 1\), got 1'):
         check_in_range(1, '~cal_margin', 0.0, 1.0, high_open=True, meaning='a fraction of the budget')
     assert check_in_range(1.0, '~guard_min_fraction', 0.0, 1.0, low_open=True) == 1.0
-    for bad in (0.0, float('nan'), True, 'half'):
+    for bad in (0.0, float('nan'), True, 'half', 10 ** 400):
         with pytest.raises(ConfigError, match='~guard_min_fraction'):
             check_in_range(bad, '~guard_min_fraction', 0.0, 1.0, low_open=True)
 
@@ -116,7 +116,8 @@ def test_a_finite_reconfigure_update_passes():
 
 @pytest.mark.parametrize('name', ['rd_des', 'omega', 'delta', 'budget', 'fixed_f_hz', 'fixed_s_max_mps',
                                   'stale_after_s', 'cal_hysteresis'])
-@pytest.mark.parametrize('value', [float('nan'), float('inf'), float('-inf'), 'nan', None])
+@pytest.mark.parametrize('value', [float('nan'), float('inf'), float('-inf'), 'nan', None, 10 ** 400],
+                         ids=['nan', 'inf', '-inf', 'text', 'none', 'past_1e308'])
 def test_every_number_of_the_cfg_refuses_a_non_finite_value(name, value):
     with pytest.raises(ValueError, match='not a finite number: %s' % name):
         check_reconfigure(dict(CONFIG, **{name: value}))
