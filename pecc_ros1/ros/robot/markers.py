@@ -5,13 +5,14 @@ Three markers in ~global_frame, published at the status rate and only while some
   energy at the pair in force against E_avail (pecc_ros1.plan_energy: green -> yellow, red past it);
 - ns run_out: a red sphere where the budget would run out at this pair (deleted when it would not);
 - ns status: a text at the robot: E_consumed / E_b, the forecast EBU, the pair.
-Between tasks the markers are deleted.
+Between tasks the markers are deleted. The plan is the one the node gave the controller (on_plan), so
+the plan topic is deserialized once, by the node.
 """
 import math
+from typing import List, Tuple
 
 import rospy
 from geometry_msgs.msg import Point
-from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -28,19 +29,19 @@ def _colour(rgb, alpha=1.0):
 
 
 class PlanMarkers(object):
-    """The ~markers of a PeccNode (its lock, controller and config: global_frame, plan_topic)."""
+    """The ~markers of a PeccNode (its lock, controller and config: global_frame)."""
 
     def __init__(self, node):
         self.node = node
         self.publisher = rospy.Publisher('~markers', MarkerArray, queue_size=1)
         self.published = 0
         self._shown = False
-        self._plan_xy = None  # the latest global plan's points (the controller keeps only d_r)
-        rospy.Subscriber(node.config.plan_topic, Path, self._on_plan, queue_size=2)
+        self._plan_xy = None  # the task's plan, as the node gave it to the controller (which keeps only d_r)
 
-    def _on_plan(self, msg):
-        if msg.poses:
-            self._plan_xy = [(pose.pose.position.x, pose.pose.position.y) for pose in msg.poses]
+    def on_plan(self, points_xy):
+        # type: (List[Tuple[float, float]]) -> None
+        """The plan the controller now follows (called by the node with its lock held)."""
+        self._plan_xy = points_xy
 
     def maybe_publish(self):
         """Publish when subscribed (called from the status timer)."""

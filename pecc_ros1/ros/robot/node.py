@@ -31,7 +31,6 @@ import rospy
 from actionlib_msgs.msg import GoalStatusArray
 from dynamic_reconfigure.server import Server
 from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult
-from nav_msgs.msg import Path
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float32, Float64
 
@@ -54,6 +53,7 @@ from pecc_ros1.ros.robot.diagnostics import PeccDiagnostics
 from pecc_ros1.ros.robot.dwa_client import DynamicReconfigureSpeedClient
 from pecc_ros1.ros.robot.estimate_service import EstimateService
 from pecc_ros1.ros.robot.markers import PlanMarkers
+from pecc_ros1.ros.robot.plan_topic import decode_plan, plan_key
 from pecc_ros1.ros.robot.pose_source import PoseSource
 from pecc_ros1.route import plan_ends_at
 from pecc_ros1.ros.rosconsole import route_core_logging
@@ -73,16 +73,6 @@ def ros_now_s():
     if rospy.rostime.is_wallclock():
         return time.time()
     return rospy.get_rostime().to_sec()
-
-
-def _plan_key(msg):
-    """What tells the second copy of a planning cycle without reading its poses: NavfnROS publishes each
-    plan twice with one stamp, the second with the goal pose appended (n+1 poses), so the stamp, frame and
-    start say it; None for an unstamped plan, which is always read."""
-    if not msg.poses or (msg.header.stamp.secs == 0 and msg.header.stamp.nsecs == 0):
-        return None
-    first = msg.poses[0].pose.position
-    return (msg.header.stamp.secs, msg.header.stamp.nsecs, msg.header.frame_id, first.x, first.y)
 
 
 def _rail_reader(msg_type):
@@ -222,7 +212,8 @@ class PeccNode(object):
             message_class, read = _rail_reader(rail.msg_type)
             rospy.Subscriber(rail.topic, message_class, self._on_rail, callback_args=(rail.name, read),
                              queue_size=100)
-        rospy.Subscriber(config.plan_topic, Path, self._on_plan, queue_size=2)
+        # Serialized (ros.robot.plan_topic): a planning cycle's repeat copy is told from its header.
+        rospy.Subscriber(config.plan_topic, rospy.AnyMsg, self._on_plan, queue_size=2)
         self._status_sub = rospy.Subscriber(config.move_base_ns + '/status', GoalStatusArray, self._on_goal_status,
                                             queue_size=10)
         rospy.Subscriber(config.move_base_ns + '/result', MoveBaseActionResult, self._on_goal_result, queue_size=10)
@@ -269,11 +260,17 @@ class PeccNode(object):
                                        'ahead of the clock); see /diagnostics for the counts'
                                        % (name, power_w, stamp_s, received_s, self.config.max_power_w))
 
-    def _on_plan(self, msg):
-        key = _plan_key(msg)
+    def _on_plan(self, raw):
+        # type: (rospy.AnyMsg) -> None
+        key = plan_key(raw._buff)
         if key is not None and key == self._last_plan_key:
             self.plan_repeats += 1
-            return  # the second copy of a planning cycle: nothing new
+            return  # the second copy of a planning cycle: nothing new, and never deserialized
+        try:
+            msg = decode_plan(raw)
+        except ValueError as error:
+            rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: %s' % (self.config.plan_topic, error))
+            return
         self._last_plan_key = key
         points = [(pose.pose.position.x, pose.pose.position.y) for pose in msg.poses]
         if not points:
@@ -300,6 +297,7 @@ class PeccNode(object):
             return False
         self._last_plan = None
         self.controller.on_plan(points)
+        self.markers.on_plan(points)
         return True
 
     def _ignore_plan(self, why):
