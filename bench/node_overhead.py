@@ -8,8 +8,10 @@ first decision.
 
 One replay process publishes what a robot running move_base publishes: 6 INA3221 rails (std_msgs/Float64
 on /ina_publisher/<rail>) at 100 Hz, the robot's pose at 50 Hz (/move_base/feedback base_position, or
-/tf map->base_link with --pose-source tf), the NavfnROS plan at 1 Hz (each plan twice, back to back, as
-NavfnROS does, --plan-poses poses), move_base's status array at 5 Hz with one goal ACTIVE. pecc_node runs
+/tf map->base_link with --pose-source tf), the NavfnROS plan at 1 Hz (a replan from the robot to the goal in
+--plan-poses poses, published twice back to back as NavfnROS does, the second copy with the goal pose
+appended), move_base's status array at 5 Hz with one goal ACTIVE, far enough ahead that every replan ends
+at it (a plan that does not is not the task's and is ignored). pecc_node runs
 pecc_delta with delta = 1 s (a decision every second, the fake cpufreq tree and a DWA stand-in as its
 actuators); the bare node subscribes to the same topics with callbacks that do nothing. Both run at
 once on the same stream, so the ratio does not depend on how loaded the machine is.
@@ -40,13 +42,20 @@ POSE_HZ = 50.0
 PLAN_HZ = 1.0
 STATUS_HZ = 5.0
 ROBOT_SPEED_MPS = 0.8
-PLAN_STEP_M = 0.025  # NavfnROS on a 0.05 m costmap: a pose every ~2.5 cm
+PLAN_STEP_M = 0.025  # NavfnROS on a 0.05 m costmap: a pose every ~2.5 cm (the closest the replay's poses get)
+STARTUP_ALLOWANCE_S = 2.0 + 60.0  # the stream's head start and the first decision's timeout
 GOAL_ID = 'bench-goal'
 MB = 1024.0 * 1024.0
 CPU_RATIO_TARGET = 1.15
 
 
 # ---------------------------------------------------------------------- the replay (a process of its own)
+def goal_x_m(args):
+    """The goal, as far ahead as the robot drives in the whole run plus a plan of --plan-poses at NavfnROS's
+    spacing: the robot never reaches it, so every replan is the task's (ends at its goal)."""
+    return ROBOT_SPEED_MPS * (STARTUP_ALLOWANCE_S + args.warmup + args.duration) + args.plan_poses * PLAN_STEP_M
+
+
 def run_replay(args):
     import rospy
     from actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
@@ -70,23 +79,28 @@ def run_replay(args):
     goal_id = GoalID(id=GOAL_ID, stamp=start)
     goal = MoveBaseActionGoal(goal_id=goal_id)
     goal.goal.target_pose.header.frame_id = 'map'
-    goal.goal.target_pose.pose.position.x = args.plan_poses * PLAN_STEP_M
+    end_x_m = goal.goal.target_pose.pose.position.x = goal_x_m(args)
     goal_pub.publish(goal)
     status = GoalStatusArray(status_list=[GoalStatus(goal_id=goal_id, status=GoalStatus.ACTIVE)])
     rail_msgs = [Float64(RAIL_POWER_W[name]) for name in RAIL_NAMES]
 
+    def pose_at(x_m, y_m):
+        pose = PoseStamped()
+        pose.header.frame_id = 'map'
+        pose.pose.position.x, pose.pose.position.y = x_m, y_m
+        pose.pose.orientation.w = 1.0
+        return pose
+
     def plan_from(x0_m):
+        """A replan from x0_m to the goal in --plan-poses poses; and NavfnROS's second copy of it (the goal
+        pose appended, the same stamp)."""
         path = Path()
         path.header.frame_id = 'map'
         path.header.stamp = rospy.Time.now()
-        for k in range(args.plan_poses):
-            pose = PoseStamped()
-            pose.header.frame_id = 'map'
-            pose.pose.position.x = x0_m + k * PLAN_STEP_M
-            pose.pose.position.y = 0.01 * math.sin(k * 0.05)
-            pose.pose.orientation.w = 1.0
-            path.poses.append(pose)
-        return path
+        step_m = (end_x_m - x0_m) / max(args.plan_poses - 1, 1)
+        path.poses = [pose_at(x0_m + k * step_m, 0.01 * math.sin(k * 0.05)) for k in range(args.plan_poses)]
+        second = Path(header=path.header, poses=path.poses + [pose_at(end_x_m, 0.0)])
+        return path, second
 
     ticks_per_pose = int(round(RAIL_HZ / POSE_HZ))
     ticks_per_status = int(round(RAIL_HZ / STATUS_HZ))
@@ -95,7 +109,8 @@ def run_replay(args):
     t0 = time.monotonic()
     tick = 0
     while not rospy.is_shutdown():
-        x_m = ROBOT_SPEED_MPS * tick * period_s
+        # It stops a plan's length before the goal (were the replay to run past --duration).
+        x_m = min(ROBOT_SPEED_MPS * tick * period_s, end_x_m - args.plan_poses * PLAN_STEP_M)
         for pub, msg in zip(rails, rail_msgs):
             pub.publish(msg)
         if tick % ticks_per_pose == 0:
@@ -122,9 +137,8 @@ def run_replay(args):
             status.header.stamp = rospy.Time.now()
             status_pub.publish(status)
         if tick % ticks_per_plan == 0:
-            path = plan_from(x_m)  # a replan from where the robot is: a new plan each second
-            plan_pub.publish(path)
-            plan_pub.publish(path)
+            for path in plan_from(x_m):  # a replan from where the robot is: a new plan each second
+                plan_pub.publish(path)
         tick += 1
         delay_s = t0 + tick * period_s - time.monotonic()
         if delay_s > 0:
@@ -268,14 +282,14 @@ def node_params(args, work_dir):
 
 
 class FirstDecision(object):
-    """Watches /pecc/status for the first status carrying a decision (finite s_max_mps)."""
+    """Watches /pecc/status for the first status carrying a decision (finite s_max_mps), and the remaining
+    distance it shows (it follows the replans only while pecc_node takes them as the task's)."""
 
     def __init__(self):
         import rospy
         from pecc_ros1.msg import PeccStatus
         self.at_s = None
-        self.decisions = 0
-        self._last = None
+        self.remaining_m = math.nan
         self._lock = threading.Lock()
         self._sub = rospy.Subscriber('/pecc/status', PeccStatus, self._on_status, queue_size=10)
 
@@ -284,6 +298,7 @@ class FirstDecision(object):
         with self._lock:
             if math.isfinite(msg.s_max_mps) and self.at_s is None:
                 self.at_s = now_s
+            self.remaining_m = msg.remaining_distance_m
 
 
 def measure(args):
@@ -296,7 +311,7 @@ def measure(args):
     os.environ.update(ROS_MASTER_URI=uri, ROS_HOME=work_dir)
     children = Children(env, work_dir)
     me = [sys.executable, os.path.abspath(__file__), '--pose-source', args.pose_source,
-          '--plan-poses', str(args.plan_poses)]
+          '--plan-poses', str(args.plan_poses), '--warmup', repr(args.warmup), '--duration', repr(args.duration)]
     try:
         children.start('roscore', ['roscore', '-p', str(port)])
         wait_for(lambda: master_is_up(uri, '/node_overhead'), 30.0, 'roscore on port %d' % port)
@@ -320,14 +335,14 @@ def measure(args):
                                                                   os.path.join(work_dir, 'pecc_node.log')))
         first_decision_s = watcher.at_s - started_s
         time.sleep(args.warmup)
-        begin = (time.monotonic(), cpu_seconds(pecc), cpu_seconds(bare))
+        begin = (time.monotonic(), cpu_seconds(pecc), cpu_seconds(bare), watcher.remaining_m)
         time.sleep(args.duration)
-        end = (time.monotonic(), cpu_seconds(pecc), cpu_seconds(bare))
+        end = (time.monotonic(), cpu_seconds(pecc), cpu_seconds(bare), watcher.remaining_m)
         wall_s = end[0] - begin[0]
         result = {
             'pecc_cpu': (end[1] - begin[1]) / wall_s, 'bare_cpu': (end[2] - begin[2]) / wall_s,
             'pecc_rss': peak_rss_bytes(pecc), 'bare_rss': peak_rss_bytes(bare),
-            'first_decision_s': first_decision_s, 'wall_s': wall_s,
+            'first_decision_s': first_decision_s, 'wall_s': wall_s, 'remaining_m': (begin[3], end[3]),
         }
     finally:
         children.stop_all()
@@ -354,6 +369,11 @@ def report(result, args):
           % (rss_extra_mb, 'met' if rss_extra_mb <= 30 else 'MISSED'))
     print('first decision   %.2f s after start (target <= 2 s: %s)'
           % (result['first_decision_s'], 'met' if result['first_decision_s'] <= 2.0 else 'MISSED'))
+    begin_m, end_m = result['remaining_m']
+    driven_m = ROBOT_SPEED_MPS * result['wall_s']
+    print('remaining d_r    %.1f m -> %.1f m while the robot drove %.1f m (%s)'
+          % (begin_m, end_m, driven_m, 'the replans were taken' if abs(begin_m - end_m - driven_m) < 0.2 * driven_m
+             else 'NOT FOLLOWING THE REPLANS: the figures do not measure the plan path'))
 
 
 def main(argv=None):
