@@ -23,7 +23,6 @@
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rospy</exec_depend>
-  <exec_depend>genpy</exec_depend>
   <exec_depend>dynamic_reconfigure</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>actionlib_msgs</exec_depend>

@@ -1,7 +1,7 @@
 """pecc_node's plan subscription off the wire (ros.robot.plan_topic): NavfnROS's two copies of one planning
 cycle (the second with the goal pose appended, the same stamp) have one key read from the serialized
 bytes, a new cycle another; what is not a stamped plan has none; decode_plan gives the Path or a
-ValueError, never another exception.
+ValueError, never another exception, and reads the frame and points as genpy's deserialize does.
 """
 import copy
 import io
@@ -84,10 +84,29 @@ def test_bytes_too_short_to_tell_have_no_key(cut):
     assert plan_key(wire(plan())[:58]) is not None
 
 
-def test_decode_gives_the_plan():
-    path = decode_plan(any_msg(plan(n_poses=3)))
-    assert [(p.pose.position.x, p.pose.position.y) for p in path.poses] == [(1.0, -0.5), (1.025, -0.5), (1.05, -0.5)]
-    assert path.header.frame_id == 'map'
+def genpy_points(buff):
+    """What rospy's typed subscription would give: the genpy Path's poses."""
+    path = nav_msgs.Path().deserialize(buff)
+    return path.header.frame_id, [(pose.pose.position.x, pose.pose.position.y) for pose in path.poses]
+
+
+def test_decode_reads_the_frame_and_points_as_genpy_does():
+    path = plan(n_poses=50, frame='world')
+    for k, pose in enumerate(path.poses):  # frame_ids of every length shift where each position is
+        pose.header.frame_id = 'f' * (k % 7)
+        pose.pose.position.y = -0.5 + 0.001 * k
+        pose.pose.orientation.z = 0.3
+    frame, points = decode_plan(any_msg(path))
+    assert (frame, points) == genpy_points(wire(path))
+    assert frame == 'world' and len(points) == 50 and points[3] == (1.075, -0.497)
+
+
+def test_decode_of_an_empty_plan_has_no_points():
+    assert decode_plan(any_msg(plan(n_poses=0))) == ('map', [])
+
+
+def test_decode_without_a_connection_header_takes_the_bytes_as_a_path():
+    assert decode_plan(rospy.AnyMsg().deserialize(wire(plan(n_poses=2))))[1] == [(1.0, -0.5), (1.025, -0.5)]
 
 
 def test_decode_refuses_another_type():
@@ -95,7 +114,14 @@ def test_decode_refuses_another_type():
         decode_plan(any_msg(plan(n_poses=1), md5sum='992ce8a1687cec8c8bd883ec73ca41d1', type_name='std_msgs/String'))
 
 
-def test_decode_of_cut_bytes_is_a_value_error():
-    raw = rospy.AnyMsg().deserialize(wire(plan(n_poses=5))[:-10])
+@pytest.mark.parametrize('cut', [1, 8, 56, 100])  # within the last orientation, position, header; the first pose
+def test_decode_of_cut_bytes_is_a_value_error(cut):
+    raw = rospy.AnyMsg().deserialize(wire(plan(n_poses=2))[:-cut])
+    with pytest.raises(ValueError, match='does not deserialize'):
+        decode_plan(raw)
+
+
+def test_decode_of_bytes_past_the_last_pose_is_a_value_error():
+    raw = rospy.AnyMsg().deserialize(wire(plan(n_poses=2)) + b'\0' * 4)
     with pytest.raises(ValueError, match='does not deserialize'):
         decode_plan(raw)

@@ -267,17 +267,16 @@ class PeccNode(object):
             self.plan_repeats += 1
             return  # the second copy of a planning cycle: nothing new, and never deserialized
         try:
-            msg = decode_plan(raw)
+            frame, points = decode_plan(raw)
         except ValueError as error:
             rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: %s' % (self.config.plan_topic, error))
             return
         self._last_plan_key = key
-        points = [(pose.pose.position.x, pose.pose.position.y) for pose in msg.poses]
         if not points:
             rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: empty plan ignored, the current pair is held'
                                    % self.config.plan_topic)
             return
-        frame = msg.header.frame_id.lstrip('/')
+        frame = frame.lstrip('/')
         if frame and frame != self.config.global_frame.lstrip('/'):
             rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: plan in frame %s, not ~global_frame %s (used as is)'
                                    % (self.config.plan_topic, frame, self.config.global_frame))

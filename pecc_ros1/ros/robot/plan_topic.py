@@ -1,19 +1,20 @@
 """The global plan as pecc_node takes it off the wire, serialized (a rospy.AnyMsg subscription).
 
 NavfnROS publishes each plan twice per planning cycle, the second copy with the goal pose appended and
-the same header stamp, and deserializing an ~800-pose nav_msgs/Path costs more than all of the node's
-other callbacks: plan_key tells a repeat from the first bytes of the serialized message, so only a new
-cycle is deserialized (decode_plan).
+the same header stamp, and deserializing an ~800-pose nav_msgs/Path into genpy objects costs more than
+all of the node's other callbacks: plan_key tells a repeat from the first bytes of the serialized
+message, and a new cycle's frame and points are read straight from the bytes (decode_plan) without
+building the genpy objects, as no other field of the poses is used.
 """
 import struct
-from typing import Optional
+from typing import Any, List, Optional, Tuple
 
-import genpy
 from nav_msgs.msg import Path
 
 _HEADER = struct.Struct('<3I')  # std_msgs/Header's seq, stamp.secs, stamp.nsecs (then string frame_id)
 _LENGTH = struct.Struct('<I')  # a string's or an array's length
 _XY = struct.Struct('<2d')  # geometry_msgs/Point's x, y
+_POSE_SIZE = 7 * 8  # geometry_msgs/Pose: Point (3 float64) and Quaternion (4 float64)
 
 
 def plan_key(buff):
@@ -36,13 +37,37 @@ def plan_key(buff):
 
 
 def decode_plan(raw):
-    # type: (genpy.Message) -> Path
-    """The nav_msgs/Path in a rospy.AnyMsg. ValueError when the publisher's type is another (the
-    subscription takes any) or the bytes do not deserialize."""
+    # type: (Any) -> Tuple[str, List[Tuple[float, float]]]
+    """The header's frame_id and the poses' (x, y) of the nav_msgs/Path in a rospy.AnyMsg. ValueError
+    when the publisher's type is another (the subscription takes any) or the bytes are not a Path."""
     header = getattr(raw, '_connection_header', None) or {}
     if header.get('md5sum', Path._md5sum) != Path._md5sum:
         raise ValueError('a %s message ignored (not nav_msgs/Path)' % header.get('type', '?'))
+    buff = raw._buff
     try:
-        return Path().deserialize(raw._buff)
-    except genpy.DeserializationError as error:
+        frame_id, points, end = _read_path(buff)
+    except (struct.error, UnicodeDecodeError) as error:
         raise ValueError('a plan that does not deserialize ignored: %s' % error)
+    if end != len(buff):
+        raise ValueError('a plan that does not deserialize ignored: %d byte(s), its poses end at byte %d'
+                         % (len(buff), end))
+    return frame_id, points
+
+
+def _read_path(buff):
+    # type: (bytes) -> Tuple[str, List[Tuple[float, float]], int]
+    """(frame_id, points, where the last pose ends) of a serialized nav_msgs/Path; struct.error when cut
+    before the last pose's position."""
+    length = _LENGTH.unpack_from
+    xy = _XY.unpack_from
+    offset = _HEADER.size + _LENGTH.size + length(buff, _HEADER.size)[0]
+    frame_id = buff[_HEADER.size + _LENGTH.size:offset].decode('utf-8')
+    (count,) = length(buff, offset)
+    offset += _LENGTH.size
+    points = []
+    for _ in range(count):
+        offset += _HEADER.size  # the pose's seq and stamp
+        offset += _LENGTH.size + length(buff, offset)[0]  # its frame_id
+        points.append(xy(buff, offset))
+        offset += _POSE_SIZE
+    return frame_id, points, offset
