@@ -239,11 +239,9 @@ class CalibratedPolicy(PeccDeltaPolicy):
     SLACK_SPAN_M = 20.0
     FALLBACK_EXTRA = 0.1     # > 0: a pair must also leave room to finish at the cheapest pair on a path
     FALLBACK_HORIZON_M = 10.0  # this fraction longer, from this many metres ahead (_fallback_fits)
-    TAIL_RELEASE = 0.0       # the tail reserve x (d_r / path length) ** this: released as the goal nears
-    ENDGAME_M = 0.0          # no tail reserve in the last this many metres: spend what is left
     TUNABLES = ('TAIL_Z', 'REPLAN_TRIGGER_M', 'PRIOR_DETOURS', 'PRIOR_DETOUR_SPAN_M', 'PRIOR_DETOUR_M',
                 'PRIOR_DISTANCE_M', 'PRIOR_TIME_S', 'PERIOD_S', 'BUDGET_AIM', 'MODEL_SLACK', 'SLACK_SPAN_M',
-                'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M', 'TAIL_RELEASE', 'ENDGAME_M')
+                'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M')
 
     def __init__(self, profile, settings):
         PeccDeltaPolicy.__init__(self, profile, settings)
@@ -291,19 +289,8 @@ class CalibratedPolicy(PeccDeltaPolicy):
         if remaining_m <= 0.0:
             return budget_j_per_m(available_j, remaining_m)
         path_m = (remaining_m + self.growth.expected_extra_m(remaining_m)
-                  + self.growth.tail_reserve_m(remaining_m, self.TAIL_Z) * self._tail_share(remaining_m))
+                  + self.growth.tail_reserve_m(remaining_m, self.TAIL_Z))
         return budget_j_per_m(available_j, path_m)
-
-    def _tail_share(self, remaining_m):
-        # type: (float) -> float
-        """The share of the tail reserve still held: (d_r / the path's length so far) ** TAIL_RELEASE,
-        none in the last ENDGAME_M metres."""
-        if remaining_m <= self.ENDGAME_M:
-            return 0.0
-        length_m = self.growth.length_m
-        if not self.TAIL_RELEASE > 0.0 or not length_m:
-            return 1.0
-        return min(1.0, remaining_m / length_m) ** self.TAIL_RELEASE
 
     def _fallback_fits(self, state, per_metre, feasible):
         # type: (ControlState, np.ndarray, np.ndarray) -> np.ndarray
