@@ -2,12 +2,12 @@
 
 The ros backend (pecc_ros1.ros.tools.sweep_backend) drives them; this module only parses and checks them.
 """
-import math
 import os
 from typing import Any, List, Optional
 
 import yaml
 
+from pecc_ros1.hardware.cpufreq import is_finite_number
 from pecc_ros1.profile import read_text
 from pecc_ros1.profiling.sweep import SweepError
 
@@ -93,7 +93,7 @@ def _pose(value, where):
     numbers = []
     for key in ('x', 'y', 'yaw'):
         number = value.get(key, 0.0)
-        if isinstance(number, bool) or not isinstance(number, (int, float)) or not math.isfinite(number):
+        if not is_finite_number(number):  # an integer past 1e308 too (math.isfinite: OverflowError)
             raise SweepError('%s: %s must be a finite number, got %r' % (where, key, number))
         numbers.append(float(number))
     return Pose2D(*numbers)

@@ -43,7 +43,8 @@ def test_any_file_loads_or_is_a_sweep_error(tmp_path_factory, data):
     (b'goals: [{x: 1, y: 2}]\n1: a\nb: 2\n', ': unknown field(s) 1, b'),
     (b'[' * 100000, ': not valid YAML: nested too deep'),
     (b'goals:\n  - {x: 1, y: 2\n  - {x: 3}\n', ':3: not valid YAML: '),
-], ids=['latin-1', 'int key', 'deep', 'open brace'])
+    (b'goals: [{x: 1, y: ' + b'9' * 400 + b'}]\n', ': goals[0]: y must be a finite number, got 999'),
+], ids=['latin-1', 'int key', 'deep', 'open brace', 'past 1e308'])
 def test_bad_files_are_one_line_naming_the_file(tmp_path, data, expected):
     path = write(tmp_path, data)
     with pytest.raises(SweepError) as caught:
