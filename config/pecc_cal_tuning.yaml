@@ -3,7 +3,9 @@
 method: >-
   grid search with bench/tune_pecc_cal.py in eight rounds (rounds 1-4 on seeds 100-105, rounds 5-8 and
   the choice on seeds 100-111); chosen: the setting with the highest feasible EBU among those within
-  about 1 point of the untuned overrun rate on seeds 100-111
+  about 1 point of the untuned overrun rate on seeds 100-111; a later trial releasing the detour reserve
+  as the goal nears (TAIL_RELEASE, ENDGAME_M) was better on seeds 100-111 but overran more on seeds 0-24,
+  and was not kept (docs/results-pecc-cal.md)
 tuning_grid:
   seeds: [100, 101, 102, 103, 104, 105, 106, 107, 108, 109, 110, 111]
   setups: routes PT, QU, RS x RD_des 0.25, 0.5, 0.75 m x budget factors 1.0, 1.15, 1.3
