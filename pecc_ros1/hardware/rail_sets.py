@@ -79,12 +79,9 @@ def total_power_w(values_w):
 
 def check_rail_set(names, param='~rails'):
     # type: (Iterable[str], str) -> None
-    """Refuse a metered rail list with a module input beside rails inside it (RailSetError)."""
-    names = list(names)
-    returned = [name for name in names if is_regeneration_rail(name)]
-    if returned:
-        raise RailSetError('%s: %s is power flowing back into the supply (regeneration), not drawn: metering '
-                           'it as a rail would count it as consumption' % (param, ', '.join(returned)))
+    """Refuse a metered rail list with a module input beside rails inside it (RailSetError). A *_REGEN rail
+    is allowed: it is never summed (summed_rails), and pecc_node meters it on its own as regeneration."""
+    names = [name for name in names if not is_regeneration_rail(name)]
     inner = inner_rails(names)
     if inner:
         total = module_input_rail(names)

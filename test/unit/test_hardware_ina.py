@@ -276,8 +276,8 @@ def test_a_requested_regen_rail_turns_it_on_and_rail_sets_never_sum_it(sysfs):
     values = reader.read_rails()
     assert values == {'MOTORS': 0.0, 'MOTORS_REGEN': 24.0}
     assert rail_sets.total_power_w(values) == 0.0
-    with pytest.raises(rail_sets.RailSetError, match='MOTORS_REGEN is power flowing back'):
-        rail_sets.check_rail_set(['MOTORS', 'MOTORS_REGEN'])
+    rail_sets.check_rail_set(['MOTORS', 'MOTORS_REGEN'])  # allowed: metered on its own, never summed
+    assert rail_sets.summed_rails({'MOTORS': 0.0, 'MOTORS_REGEN': 24.0}) == ['MOTORS']
 
 
 @pytest.mark.parametrize('period_s, averages, conversion_s, word', [
