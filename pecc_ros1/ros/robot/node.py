@@ -24,7 +24,7 @@ import os
 import threading
 import time
 import traceback
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import rospkg
 import rospy
@@ -41,6 +41,7 @@ from pecc_ros1.cfg import PECCConfig
 from pecc_ros1.controller import TaskController
 from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
 from pecc_ros1.hardware import platform
+from pecc_ros1.hardware.rail_sets import is_regeneration_rail
 from pecc_ros1.ledger import LedgerWriter
 from pecc_ros1.ledger_file import set_aside_bad_ledger_lines, set_aside_cut_ledger_line
 from pecc_ros1.msg import PeccStatus
@@ -137,7 +138,8 @@ class PeccNode(object):
         # The power mode and cores against the profile's (hardware.platform); in /diagnostics too.
         self.platform_warnings = platform.startup_warnings(self.profile.comments, config.cpufreq_root,
                                                            config.nvpmodel_command, config.frequency_backend)
-        rails_problem = rails_mismatch(profile_rails(self.profile.comments), [rail.name for rail in config.rails])
+        metered = [rail.name for rail in config.rails if not is_regeneration_rail(rail.name)]  # regen: its own figure
+        rails_problem = rails_mismatch(profile_rails(self.profile.comments), metered)
         if rails_problem:  # the profile's power and the metered energy would not cover the same rails
             self.platform_warnings.append('rails: %s (profile %s vs ~rails)' % (rails_problem, self.profile.source))
         for warning in self.platform_warnings:
@@ -354,7 +356,7 @@ class PeccNode(object):
                       msg.goal.target_pose.header.frame_id)
 
     def _goal_in_global_frame(self, pose):
-        # type: (object) -> Optional[Tuple[float, float]]
+        # type: (Any) -> Optional[Tuple[float, float]]
         """The goal's (x, y) when it is given in ~global_frame (the plans' frame); None: not comparable."""
         frame = pose.header.frame_id.lstrip('/')
         if frame and frame != self.config.global_frame.lstrip('/'):
