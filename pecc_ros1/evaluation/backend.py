@@ -13,6 +13,8 @@ The robot a backend makes has the AgrSim interface the runner uses:
 import collections
 from typing import Optional, Sequence
 
+from pecc_ros1.sim.params import SimParams
+
 PairRun = collections.namedtuple('PairRun', 'f_hz s_max_mps duration_s energy_j succeeded')
 PairRun.__doc__ = 'One whole run at a constant pair: travel time [s], true energy [J], goal reached.'
 
@@ -21,8 +23,8 @@ class SimBackend(object):
     """pecc_ros1.sim: AgrSim for the controller runs, run_fixed_pair for the oracle."""
 
     def __init__(self, params=None):
-        # type: (Optional[object]) -> None
-        self.params = params  # a pecc_ros1.sim.params.SimParams, None for the calibrated defaults
+        # type: (Optional[SimParams]) -> None
+        self.params = params  # None for the calibrated defaults
 
     def route_names(self):
         # type: () -> Sequence[str]

@@ -17,7 +17,12 @@ import logging
 import re
 import signal
 import threading
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Callable, Dict, List, Optional, Sequence, Tuple
+
+from pecc_ros1.evaluation.progress import ProgressBar
+
+if TYPE_CHECKING:  # imported where used: only when --scheduler is given
+    from distributed import Client, LocalCluster
 
 LOG = logging.getLogger(__name__)
 _LOCAL = re.compile(r'^local:(\d+)$')
@@ -69,8 +74,8 @@ class DaskExecutor(object):
         self.workers, self.address = parse_scheduler(scheduler)
         self.initializer = initializer
         self.context = tuple(context)
-        self.cluster = None
-        self.client = None
+        self.cluster = None  # type: Optional[LocalCluster]
+        self.client = None  # type: Optional[Client]
         self._context_future = None
         self.interrupted = False  # Ctrl-C stopped a map(): it returned what had finished
 
@@ -91,11 +96,18 @@ class DaskExecutor(object):
             raise
         return self
 
+    def _started(self):
+        # type: () -> Client
+        """The client of the cluster (map() and set_context() need the executor entered)."""
+        if self.client is None:
+            raise RuntimeError('DaskExecutor: not started (use it in a with block)')
+        return self.client
+
     def set_context(self, context):
         # type: (Sequence) -> None
         """The worker context of the next map() calls (one cluster can run several grids)."""
         self.context = tuple(context)
-        [self._context_future] = self.client.scatter([self.context], broadcast=True, hash=False)
+        [self._context_future] = self._started().scatter([self.context], broadcast=True, hash=False)
 
     def __exit__(self, *exc):
         if self.client is not None:
@@ -106,14 +118,15 @@ class DaskExecutor(object):
         return False
 
     def map(self, function, units, progress=None):
-        # type: (Callable, Sequence, Optional[object]) -> List
+        # type: (Callable, Sequence, Optional[ProgressBar]) -> List
         """function over units on the cluster, results in unit order. Ctrl-C cancels the tasks not yet
         finished and returns the results that had come back (in unit order), as LocalExecutor.map does;
         each result is fetched as its task finishes, so what finished is here whatever the workers do
         with the signal."""
         from distributed import as_completed
-        futures = self.client.map(_run_unit, [self._context_future] * len(units), [self.initializer] * len(units),
-                                  [function] * len(units), list(units), pure=False)
+        client = self._started()
+        futures = client.map(_run_unit, [self._context_future] * len(units), [self.initializer] * len(units),
+                             [function] * len(units), list(units), pure=False)
         index = dict((future.key, position) for position, future in enumerate(futures))
         done = {}  # type: Dict[int, object]
         try:
@@ -133,6 +146,6 @@ class DaskExecutor(object):
         # type: (List) -> None
         """Drop the unfinished tasks from the scheduler (a remote cluster would run them on)."""
         try:
-            self.client.cancel(futures)
+            self._started().cancel(futures)
         except Exception:  # the client or the cluster went with the signal: nothing left to cancel
             LOG.debug('cancelling the unfinished tasks failed', exc_info=True)

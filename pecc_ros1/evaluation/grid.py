@@ -20,16 +20,19 @@ import math
 import multiprocessing
 import os
 import signal
-import sys
 import time
-from typing import Dict, List, Optional, Tuple
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Tuple, Union
 
 from pecc_ros1.evaluation import metrics
 from pecc_ros1.evaluation.backend import SimBackend
 from pecc_ros1.evaluation.oracle import oracle_choice, simulate_candidates
+from pecc_ros1.evaluation.progress import ProgressBar
 from pecc_ros1.evaluation.runner import DEFAULT_CONTROL_RATE_HZ, DEFAULT_RAIL_RATE_HZ, run_task
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile
+
+if TYPE_CHECKING:  # imported where used: dask only when a scheduler is given
+    from pecc_ros1.evaluation.cluster import DaskExecutor
 
 LOG = logging.getLogger(__name__)
 
@@ -141,7 +144,7 @@ class GridResult(object):
 
 
 # ---------------------------------------------------------------------------------------------- workers
-_CONTEXT = {}  # type: Dict[str, object]  # per worker process: the profile, the backends, the spec
+_CONTEXT = {}  # type: Dict[str, Any]  # per worker process: the profile, the backends, the spec
 
 
 def _init_worker(profile, backends, spec):
@@ -151,11 +154,17 @@ def _init_worker(profile, backends, spec):
     _CONTEXT['spec'] = spec
 
 
+def _worker_context(world):
+    # type: (str) -> Tuple[Profile, SimBackend, GridSpec]
+    """This worker's profile, the backend of world and the spec."""
+    return _CONTEXT['profile'], _CONTEXT['backends'][world], _CONTEXT['spec']
+
+
 def _setup_unit(unit):
     # type: (Tuple[str, str, float, int]) -> Tuple[Tuple[str, str, float, int], object, list]
     """EE's run and the oracle's candidate runs of one (world, route, RD_des, seed)."""
     world, route, rd_des_m, seed = unit
-    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backends'][world], _CONTEXT['spec']
+    profile, backend, spec = _worker_context(world)
     ee = run_task(backend, route, seed, profile, spec.settings('ee', rd_des_m), EE_NOMINAL_BUDGET_J,
                   spec.rail_rate_hz, spec.control_rate_hz)
     return unit, ee, simulate_candidates(backend, route, seed, profile, rd_des_m)
@@ -164,7 +173,7 @@ def _setup_unit(unit):
 def _controller_unit(unit):
     # type: (Tuple[str, str, float, str, float, int, str]) -> Tuple[tuple, object]
     world, route, rd_des_m, _level, budget_j, seed, mode = unit
-    profile, backend, spec = _CONTEXT['profile'], _CONTEXT['backends'][world], _CONTEXT['spec']
+    profile, backend, spec = _worker_context(world)
     return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j,
                           spec.rail_rate_hz, spec.control_rate_hz)
 
@@ -235,26 +244,11 @@ def _pool_worker_init(initializer, *context):
 
 
 def _progress(show, total, label):
-    return _ProgressBar(total, label) if show else None
+    # type: (bool, int, str) -> Optional[ProgressBar]
+    return ProgressBar(total, label) if show else None
 
 
-class _ProgressBar(object):
-    """tqdm on stderr for an executor's map(), which reports how many units are done (tqdm counts steps);
-    it redraws at most every 0.1 s on a terminal, every 30 s into a log file."""
-
-    def __init__(self, total, label):
-        # type: (int, str) -> None
-        from tqdm import tqdm  # only when a bar is shown: worker processes never need it
-        interactive = bool(getattr(sys.stderr, 'isatty', lambda: False)())
-        self.bar = tqdm(total=total, desc=label, unit='run', mininterval=0.1 if interactive else 30.0)
-
-    def update(self, done):
-        # type: (int) -> None
-        self.bar.update(done - self.bar.n)
-
-    def close(self):
-        # type: () -> None
-        self.bar.close()
+Executor = Union[LocalExecutor, 'DaskExecutor']
 
 
 def make_executor(context, jobs=None, scheduler=None):
@@ -268,7 +262,7 @@ def make_executor(context, jobs=None, scheduler=None):
 
 # ---------------------------------------------------------------------------------------------- the grid
 def run_grid(spec, profile, backend=None, jobs=None, progress=False, scheduler=None):
-    # type: (GridSpec, Profile, Optional[object], Optional[int], bool, Optional[str]) -> GridResult
+    # type: (GridSpec, Profile, Optional[SimBackend], Optional[int], bool, Optional[str]) -> GridResult
     """Run the whole grid of spec with profile on backend (default: the simulator); see the module doc."""
     backend = SimBackend() if backend is None else backend
     name = getattr(backend, 'world', None) or 'nominal'
@@ -276,7 +270,7 @@ def run_grid(spec, profile, backend=None, jobs=None, progress=False, scheduler=N
 
 
 def run_worlds(spec, profile, backends, jobs=None, progress=False, scheduler=None, executor=None):
-    # type: (GridSpec, Profile, Dict[str, object], Optional[int], bool, Optional[str], Optional[object]) -> Dict[str, GridResult]
+    # type: (GridSpec, Profile, Mapping[str, SimBackend], Optional[int], bool, Optional[str], Optional[Executor]) -> Dict[str, GridResult]
     """The grid of spec in every world of backends ({name: backend}, in order): {name: GridResult}.
     executor: an executor already started (make_executor), kept open for the caller; else one of
     jobs local processes or on scheduler is started and closed here."""

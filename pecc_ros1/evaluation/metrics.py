@@ -126,9 +126,9 @@ def setup_table(rows):
     for row in rows:
         key = (row['route'], row['budget_level'], row['rd_des_m'])
         groups.setdefault(key, collections.OrderedDict()).setdefault(row['controller'], []).append(row)
-    table = collections.OrderedDict()
+    table = collections.OrderedDict()  # type: Dict[Tuple[str, str, float], Dict[str, Dict[str, float]]]
     for key, by_controller in groups.items():
-        cells = collections.OrderedDict()
+        cells = collections.OrderedDict()  # type: Dict[str, Dict[str, float]]
         for name, mine in by_controller.items():
             # Overruns are counted where the budget is feasible, as in the summary's overrun rate.
             cells[name] = {'duration_s': mean(r['duration_s'] for r in mine), 'rtt': mean(r['rtt'] for r in mine),

@@ -13,11 +13,11 @@ Each candidate is simulated once per (route, RD_des, seed) at that constant pair
 shared by every budget of the setup: oracle_choice() then only filters by budget. A budget is feasible
 on a run when some candidate reached the goal within it.
 """
-from typing import List, Optional, Sequence
+from typing import Iterable, List, Optional, Sequence
 
 import numpy as np
 
-from pecc_ros1.evaluation.backend import PairRun
+from pecc_ros1.evaluation.backend import PairRun, SimBackend
 from pecc_ros1.profile import Profile
 
 AVG_SPEED_COLUMN = 'avg_speed_mps'
@@ -42,7 +42,7 @@ def predicted_energy_per_m(profile):
 
 
 def pareto_indices(time_per_m, energy_per_m, candidates):
-    # type: (np.ndarray, np.ndarray, Sequence[int]) -> List[int]
+    # type: (np.ndarray, np.ndarray, Iterable[int]) -> List[int]
     """The candidates no other candidate beats on both (<= on both, < on one), by increasing time.
 
     Of candidates with the very same (time, energy), the first index is kept (one run suffices).
@@ -67,7 +67,7 @@ def candidate_pairs(profile, rd_des_m):
 
 
 def simulate_candidates(backend, route, seed, profile, rd_des_m):
-    # type: (object, str, int, Profile, float) -> List[PairRun]
+    # type: (SimBackend, str, int, Profile, float) -> List[PairRun]
     """Every candidate pair driven once on (route, seed)."""
     return [backend.run_pair(route, seed, float(profile.pair_f_hz[i]), float(profile.pair_s_max_mps[i]))
             for i in candidate_pairs(profile, rd_des_m)]

@@ -17,6 +17,7 @@ import os
 from typing import Dict, List, Optional, Sequence
 
 from pecc_ros1.evaluation import metrics
+from pecc_ros1.evaluation.grid import GridResult
 from pecc_ros1.evaluation.ros_compare import comparison_markdown
 
 SUMMARY_JSON = 'summary.json'
@@ -28,7 +29,7 @@ CAL_LABEL = 'PECC-cal'
 
 
 def write_outputs(result, out_dir, plots=True, through_ros=None, extra_sections=()):
-    # type: (object, str, bool, Optional[Dict], Sequence[str]) -> List[str]
+    # type: (GridResult, str, bool, Optional[Dict], Sequence[str]) -> List[str]
     """Write every output of result (a GridResult) into out_dir; returns the paths written.
     through_ros: cli.run_through_ros()'s document (comparison and ros_rows, or error), if any;
     extra_sections: markdown lines added to report.md before the plots (e.g. worlds.world_markdown)."""
@@ -56,7 +57,7 @@ def _json_ready(value):
 
 
 def summary_document(result, through_ros=None):
-    # type: (object, Optional[Dict]) -> Dict
+    # type: (GridResult, Optional[Dict]) -> Dict
     budgets = [collections.OrderedDict([('route', route), ('rd_des_m', rd), ('budget_level', level),
                                         ('budget_j', budget)])
                for (route, rd, level), budget in sorted(result.budgets_j.items())]
@@ -75,7 +76,7 @@ def summary_document(result, through_ros=None):
 
 
 def write_summary_json(result, path, through_ros=None):
-    # type: (object, str, Optional[Dict]) -> str
+    # type: (GridResult, str, Optional[Dict]) -> str
     with io.open(path, 'w', encoding='utf-8') as stream:
         stream.write(json.dumps(summary_document(result, through_ros), indent=2, allow_nan=False) + u'\n')
     return path
@@ -104,7 +105,7 @@ def _controller_labels(result):
 
 
 def partial_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     """A warning when the grid was interrupted: the figures cover only the runs that finished."""
     if not getattr(result, 'partial', False):
         return []
@@ -113,7 +114,7 @@ def partial_markdown(result):
 
 
 def summary_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     lines = ['| controller | runs | succeeded | mean RTT | mean EBU | mean EBU (feasible) | '
              'overrun rate (feasible) | feasible runs | mean time / oracle |',
              '|---|---|---|---|---|---|---|---|---|']
@@ -130,7 +131,7 @@ def summary_markdown(result):
 
 
 def targets_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     checks = metrics.target_checks(result.summary.get(CAL_LABEL))
     if not checks:
         return ['PECC-cal was not run: no targets to check.']
@@ -146,7 +147,7 @@ def targets_markdown(result):
 
 
 def table_one_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     """Mean travel times per budget x route (rows) and RD_des (columns), every controller and the oracle."""
     spec = result.spec
     table = metrics.setup_table(result.rows)
@@ -170,12 +171,13 @@ def table_one_markdown(result):
 
 
 def setups_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     """RTT and EBU per setup and controller: the numbers behind the plots."""
     table = metrics.setup_table(result.rows)
     labels = _controller_labels(result)
     header = ' | '.join('%s RTT | %s EBU' % (label, label) for label in labels)
-    lines = ['| route | budget | RD_des | %s | overruns on feasible seeds (%s) | feasible seeds |' % (header, CAL_LABEL),
+    lines = ['| route | budget | RD_des | %s | overruns on feasible seeds (%s) | feasible seeds |'
+             % (header, CAL_LABEL),
              '|---|---|---|' + '---|---|' * len(labels) + '---|---|']
     for (route, level, rd), entry in table.items():
         cells = ' | '.join('%s | %s' % (_number(entry[label]['rtt']), _number(entry[label]['ebu']))
@@ -212,7 +214,7 @@ def through_ros_markdown(through_ros):
 
 
 def write_report_md(result, path, plot_paths=(), through_ros=None, extra_sections=()):
-    # type: (object, str, Sequence[str], Optional[Dict], Sequence[str]) -> str
+    # type: (GridResult, str, Sequence[str], Optional[Dict], Sequence[str]) -> str
     spec = result.spec
     lines = ['# PECC evaluation on the simulated AGR', '',
              'Grid: routes %s x RD_des %s m x budgets %s (factors %s of EE\'s mean energy per route and RD_des) '
@@ -274,7 +276,7 @@ def _draw(axis, result, metric, keys, table, labels):
 
 
 def write_plots(result, out_dir):
-    # type: (object, str) -> List[str]
+    # type: (GridResult, str) -> List[str]
     import matplotlib
     matplotlib.use('Agg')
     from matplotlib import pyplot

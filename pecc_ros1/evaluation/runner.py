@@ -17,11 +17,15 @@ metered energy is recorded next to it.
 import collections
 import logging
 import math
-from typing import Dict, Optional
+from typing import TYPE_CHECKING, Dict, Optional
 
 from pecc_ros1.controller import TaskController
+from pecc_ros1.evaluation.backend import SimBackend
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile
+
+if TYPE_CHECKING:  # a backend makes the robot: the runner needs only its interface
+    from pecc_ros1.sim.physics import AgrSim
 
 LOG = logging.getLogger(__name__)
 
@@ -71,7 +75,7 @@ class _RobotLink(object):
 
 def run_task(backend, route, seed, profile, settings, budget_j, rail_rate_hz=DEFAULT_RAIL_RATE_HZ,
              control_rate_hz=DEFAULT_CONTROL_RATE_HZ, keep_decisions=False):
-    # type: (object, str, int, Profile, Settings, float, float, float, bool) -> TaskRun
+    # type: (SimBackend, str, int, Profile, Settings, float, float, float, bool) -> TaskRun
     """Drive route on seed from start to goal under settings with the budget budget_j [J]."""
     rail_period_s = 1.0 / float(rail_rate_hz)
     control_period_s = 1.0 / float(control_rate_hz)
@@ -115,7 +119,7 @@ def _start(backend, route, seed, profile, settings, budget_j):
 
 
 def _task_run(route, seed, settings, budget_j, sim, record, keep_decisions):
-    # type: (str, int, Settings, float, object, Dict, bool) -> TaskRun
+    # type: (str, int, Settings, float, AgrSim, Dict, bool) -> TaskRun
     decisions = record['decisions']
     first = decisions[0] if decisions else {}
     last = decisions[-1] if decisions else {}

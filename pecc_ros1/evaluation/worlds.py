@@ -20,10 +20,11 @@ import io
 import math
 import os
 import re
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 from pecc_ros1.evaluation import metrics
 from pecc_ros1.evaluation.backend import SimBackend
+from pecc_ros1.evaluation.grid import GridResult, GridSpec
 from pecc_ros1.sim.params import SimParams
 
 NOMINAL = 'nominal'
@@ -91,7 +92,7 @@ def _describe_one(name, value):
 
 # ------------------------------------------------------------------------------------------------ values
 def coerce(name, value):
-    # type: (str, object) -> object
+    # type: (str, Any) -> object
     """value in the type of SimParams' default for name (float, int, bool, tuple of (rail, W) pairs)."""
     if name not in SimParams._NAMES:
         raise WorldError('unknown SimParams field %r; known: %s' % (name, ', '.join(sorted(SimParams._NAMES))))
@@ -191,7 +192,7 @@ WORLDS_SUMMARY_JSON = 'summary.json'
 
 
 def oracle_table(result):
-    # type: (object) -> Dict[tuple, Dict[str, Dict[str, float]]]
+    # type: (GridResult) -> Dict[tuple, Dict[str, Dict[str, float]]]
     """{(route, level, rd): {label: {'time_ratio', 'ebu', 'runs'}, 'oracle': {'ebu', 'runs'}}}: each
     controller's mean travel time / the oracle's and mean EBU over the seeds whose budget is feasible."""
     groups = collections.OrderedDict()  # type: Dict[tuple, Dict[str, List[Dict]]]
@@ -199,9 +200,9 @@ def oracle_table(result):
         if row['feasible']:
             key = (row['route'], row['budget_level'], row['rd_des_m'])
             groups.setdefault(key, collections.OrderedDict()).setdefault(row['controller'], []).append(row)
-    table = collections.OrderedDict()
+    table = collections.OrderedDict()  # type: Dict[tuple, Dict[str, Dict[str, float]]]
     for key, by_label in groups.items():
-        cells = collections.OrderedDict()
+        cells = collections.OrderedDict()  # type: Dict[str, Dict[str, float]]
         for label, rows in by_label.items():
             cells[label] = {'time_ratio': metrics.mean(r['oracle_time_ratio'] for r in rows),
                             'ebu': metrics.mean(r['ebu'] for r in rows), 'runs': len(rows)}
@@ -219,7 +220,7 @@ def _number(value, digits=3):
 
 
 def oracle_markdown(result):
-    # type: (object) -> List[str]
+    # type: (GridResult) -> List[str]
     """Per setup: travel time / oracle and EBU of every controller, on the feasible seeds."""
     labels = list(result.summary)
     table = oracle_table(result)
@@ -239,7 +240,7 @@ def oracle_markdown(result):
 
 
 def write_oracle_plot(result, path):
-    # type: (object, str) -> str
+    # type: (GridResult, str) -> str
     """Travel time / oracle (top) and EBU (bottom, the oracle's too) per setup for every controller."""
     import matplotlib
     matplotlib.use('Agg')
@@ -274,7 +275,7 @@ def write_oracle_plot(result, path):
 
 
 def world_markdown(result, plot_link=None):
-    # type: (object, Optional[str]) -> List[str]
+    # type: (GridResult, Optional[str]) -> List[str]
     """What differs from the profiled robot, the per-setup table against the oracle and its plot."""
     world = World(result.world or NOMINAL, result.sim_overrides)
     lines = ['Simulated robot: %s. Profile: the nominal robot\'s; budgets and the oracle are this world\'s.'
@@ -300,7 +301,7 @@ def tuning_record(path=None):
 
 
 def tuning_markdown(spec, record=None):
-    # type: (object, Optional[Dict]) -> List[str]
+    # type: (GridSpec, Optional[Dict]) -> List[str]
     """PECC-cal's tuning: method, search space, chosen values, the seeds tuned on and this grid's seeds
     (flagged when they overlap: figures on tuning seeds are not a test)."""
     record = tuning_record() if record is None else record
@@ -322,7 +323,7 @@ def tuning_markdown(spec, record=None):
 
 
 def write_outputs(results, out_dir, plots=True, through_ros=None):
-    # type: (Dict[str, object], str, bool, Optional[Dict]) -> List[str]
+    # type: (Mapping[str, GridResult], str, bool, Optional[Dict]) -> List[str]
     """One world: report.write_outputs into out_dir, report.md with a world section. Several: each
     world's outputs in out_dir/<world>/, and in out_dir a report.md with a section per world, a
     summary.json of every world's summary and a runs.csv of every run with its world.
@@ -402,7 +403,7 @@ def _write_worlds_report(report, results, path, plots):
 
 
 def _cal_figures(result, label='PECC-cal'):
-    # type: (object, str) -> List[str]
+    # type: (GridResult, str) -> List[str]
     feasible = [row for row in result.rows if row['controller'] == label and row['feasible']]
     if not feasible:
         return ['n/a'] * 4
