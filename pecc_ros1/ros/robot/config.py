@@ -110,7 +110,7 @@ def _read_topics_and_frames(config):
     # type: (PeccConfig) -> None
     config.rails = params.get('rails', None, parse_rails)
     config.plan_topic = params.get('plan_topic', config.plan_topic)
-    config.move_base_ns = params.get('move_base_ns', config.move_base_ns).rstrip('/')
+    config.move_base_ns = params.get('move_base_ns', config.move_base_ns, check_text).rstrip('/')
     config.global_frame = params.get('global_frame', config.global_frame)
     config.base_frame = params.get('base_frame', config.base_frame)
     config.pose_source = params.get('pose_source', 'auto', check_choice, choices=POSE_SOURCES)
