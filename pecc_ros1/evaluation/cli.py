@@ -131,10 +131,13 @@ def load_compare_through_ros():
 
 def ros_first_rows(rows):
     # type: (Sequence[Dict]) -> List[Dict]
-    """The rows with PECC-cal's first: ros_eval picks its setups round robin over the controllers in their
-    order of appearance, so a small N covers PECC-cal (the controller the comparison matters most for)."""
-    return ([row for row in rows if row['mode'] == 'pecc_cal']
-            + [row for row in rows if row['mode'] != 'pecc_cal'])
+    """The rows with PECC-cal's first and EE's (the baseline, always in the grid) last: ros_eval picks its
+    setups round robin over the controllers in their order of appearance, so a small N covers PECC-cal (the
+    controller the comparison matters most for), or the grid's other PECC controller before EE."""
+    def rank(row):
+        # type: (Dict) -> int
+        return 0 if row['mode'] == 'pecc_cal' else 2 if row['mode'] == 'ee' else 1
+    return sorted(rows, key=rank)   # stable: each controller's rows keep their order
 
 
 def run_through_ros(args, spec, result, compare_function=None):

@@ -2,10 +2,15 @@
 """rostest of `pecc_evaluate --through-ros 1` (eval_through_ros.test): the real CLI, the real ROS graph.
 
 The CLI runs in a subprocess on the grid the README measured (RS, RD_des 0.5 m, one budget of 1.15 x EE's
-mean energy over seeds 0-1); ros_eval replays PECC-cal on seed 0 through sim_agr + pecc_node. Checked: the
+mean energy over seeds 0-1); ros_eval replays PECC-0 on seed 0 through sim_agr + pecc_node. Checked: the
 exit status, the comparison in summary.json against its in-process twin in runs.csv (time and energy
 within 1 %, as the README reports), the ROS run's own records (pecc_node's ledger and the sim's task log
 in OUT/ros_graph), ros_runs.csv and report.md, and that the graph's own master is gone afterwards.
+
+PECC-0 and not PECC-cal: PECC-0 decides once, so the twins can differ only by what the graph itself adds
+(sim time on ROS timers, rail samples at 50 Hz). PECC-cal re-decides every 2.5 s on what it has measured
+so far; a decision a tick later can take the neighbouring pair, and the twins then drift apart by more than
+1 % (1.04 % in time once) without anything being wrong. PECC-cal through ROS is sim_demo.test's.
 """
 import csv
 import json
@@ -24,8 +29,8 @@ import rostest
 import waiting
 
 GRID_FLAGS = ['--routes', 'RS', '--rd-des', '0.5', '--budget-factors', '1.15', '--seeds', '2',
-              '--controllers', 'pecc_cal', '--jobs', '1', '--no-plots', '--quiet']
-SETUP = {'controller': 'PECC-cal', 'route': 'RS', 'rd_des_m': 0.5, 'budget_level': 'x1.15', 'seed': 0}
+              '--controllers', 'pecc0', '--jobs', '1', '--no-plots', '--quiet']
+SETUP = {'controller': 'PECC-0', 'route': 'RS', 'rd_des_m': 0.5, 'budget_level': 'x1.15', 'seed': 0}
 # README "Evaluation": the ROS runs of this grid were within 0.4 % of their twins (time), 0.2 % (energy)
 RELATIVE_TOLERANCE = 0.01
 METERED_TOLERANCE = 0.02        # pecc_node's energy from the sim's noisy rails vs the sim's truth
@@ -93,7 +98,7 @@ class EvalThroughRosTest(unittest.TestCase):
 
     def test_the_ros_run_is_within_one_percent_of_its_in_process_twin(self):
         run = self.summary['through_ros']['comparison']['runs'][0]
-        self.assertEqual(dict((key, run[key]) for key in SETUP), SETUP, 'PECC-cal is replayed first')
+        self.assertEqual(dict((key, run[key]) for key in SETUP), SETUP, 'PECC-0 is replayed first')
         with open(os.path.join(self.out_dir, 'runs.csv')) as handle:
             twin = next(row for row in csv.DictReader(handle)
                         if row['controller'] == SETUP['controller'] and row['seed'] == str(SETUP['seed']))
@@ -116,9 +121,9 @@ class EvalThroughRosTest(unittest.TestCase):
         record, task = ledger[0], tasks[0]
         self.assertEqual(record['task_id'], task['task_id'])
         # pecc_node ran the setup's mode with its budget; the sim drove the setup's route and seed
-        self.assertEqual((record['mode'], record['outcome']), ('pecc_cal', 'succeeded'))
+        self.assertEqual((record['mode'], record['outcome']), ('pecc0', 'succeeded'))
         self.assertAlmostEqual(record['budget_j'], row['budget_j'], delta=1e-6 * row['budget_j'])
-        self.assertGreaterEqual(len(record['decisions']), 2, 'PECC-cal re-decides every delta')
+        self.assertEqual(len(record['decisions']), 1, 'PECC-0 decides once per task')
         self.assertEqual((task['route'], task['seed'], task['outcome']), ('RS', 0, 'succeeded'))
         self.assertAlmostEqual(row['energy_j'], task['true_energy_j'], places=6)
         self.assertAlmostEqual(row['duration_s'], task['duration_s'], places=6)

@@ -106,3 +106,11 @@ def test_the_rosrun_script_runs(tmp_path):
     result = subprocess.run([sys.executable, os.path.join(REPO, 'scripts', 'pecc_evaluate'), '--help'],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, timeout=60)
     assert result.returncode == 0 and b'--budget-factors' in result.stdout
+
+
+def test_rows_through_ros_put_pecc_cal_first_and_the_ee_baseline_last():
+    rows = [{'mode': 'ee', 'seed': 0}, {'mode': 'pecc0', 'seed': 0}, {'mode': 'ee', 'seed': 1},
+            {'mode': 'pecc_cal', 'seed': 0}, {'mode': 'pecc0', 'seed': 1}]
+    ordered = cli.ros_first_rows(rows)
+    assert [(row['mode'], row['seed']) for row in ordered] == [
+        ('pecc_cal', 0), ('pecc0', 0), ('pecc0', 1), ('ee', 0), ('ee', 1)]
