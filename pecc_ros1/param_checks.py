@@ -107,12 +107,20 @@ def _float(value):
         return math.inf if value > 0 else -math.inf
 
 
-def check_positive(value, param):
+def _number(value, param):
     # type: (Any, str) -> float
+    """value as a float (not yet checked finite); a bool or anything else float() refuses is a ConfigError."""
+    if isinstance(value, bool):
+        raise ConfigError('%s: expected a number, got %r' % (param, value))
     try:
-        number = _float(value)
+        return _float(value)
     except (TypeError, ValueError):
         raise ConfigError('%s: expected a number, got %r' % (param, value))
+
+
+def check_positive(value, param):
+    # type: (Any, str) -> float
+    number = _number(value, param)
     if not (math.isfinite(number) and number > 0):
         raise ConfigError('%s: must be a finite positive number, got %r' % (param, value))
     return number
@@ -120,12 +128,7 @@ def check_positive(value, param):
 
 def check_non_negative(value, param):
     # type: (Any, str) -> float
-    if isinstance(value, bool):
-        raise ConfigError('%s: expected a number, got %r' % (param, value))
-    try:
-        number = _float(value)
-    except (TypeError, ValueError):
-        raise ConfigError('%s: expected a number, got %r' % (param, value))
+    number = _number(value, param)
     if not (math.isfinite(number) and number >= 0):
         raise ConfigError('%s: must be a finite number >= 0, got %r' % (param, value))
     return number
@@ -153,12 +156,7 @@ def check_in_range(value, param, low, high, low_open=False, high_open=False, mea
     # type: (Any, str, float, float, bool, bool, str) -> float
     """A finite number in [low, high] ((low, ...] with low_open, [..., high) with high_open); meaning,
     when given, says in the refusal what the number is."""
-    if isinstance(value, bool):
-        raise ConfigError('%s: expected a number, got %r' % (param, value))
-    try:
-        number = _float(value)
-    except (TypeError, ValueError):
-        raise ConfigError('%s: expected a number, got %r' % (param, value))
+    number = _number(value, param)
     above_low = number > low if low_open else number >= low
     below_high = number < high if high_open else number <= high
     if not (math.isfinite(number) and above_low and below_high):

@@ -126,3 +126,9 @@ def test_every_number_of_the_cfg_refuses_a_non_finite_value(name, value):
 def test_every_bad_number_is_named_at_once():
     with pytest.raises(ValueError, match=r"budget nan, stale_after_s inf"):
         check_reconfigure(dict(CONFIG, budget=float('nan'), stale_after_s=float('inf')))
+
+
+@pytest.mark.parametrize('check', [check_positive, check_non_negative])
+def test_a_bool_is_no_number(check):
+    with pytest.raises(ConfigError, match='~x: expected a number, got True'):
+        check(True, '~x')
