@@ -317,6 +317,48 @@ class PosePublisher(object):
         self._repeater.stop()
 
 
+def pose_stamped(x_m, y_m, frame_id='map'):
+    """A PoseStamped at (x_m, y_m), facing +x: a goal or a start pose."""
+    msg = PoseStamped()
+    msg.header.frame_id = frame_id
+    msg.pose.position.x, msg.pose.position.y = x_m, y_m
+    msg.pose.orientation.w = 1.0
+    return msg
+
+
+class Float64Recorder(object):
+    """Every std_msgs/Float64 received on a set of topics, with its arrival time (time.monotonic)."""
+
+    def __init__(self, topics):
+        self._lock = threading.Lock()
+        self.messages = {topic: [] for topic in topics}
+        self._subscribers = [rospy.Subscriber(topic, Float64, self._on_message, callback_args=topic)
+                             for topic in topics]
+
+    def _on_message(self, message, topic):
+        with self._lock:
+            self.messages[topic].append((time.monotonic(), message.data))
+
+    def latest(self, topic):
+        with self._lock:
+            return self.messages[topic][-1][1] if self.messages[topic] else None
+
+    def since(self, topic, start):
+        with self._lock:
+            return [value for stamp, value in self.messages[topic] if stamp >= start]
+
+    def count_since(self, topic, since):
+        return len(self.since(topic, since))
+
+    def wait_for(self, predicate, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            if predicate():
+                return True
+            time.sleep(0.02)
+        return predicate()
+
+
 def straight_plan(length_m=10.0, step_m=0.1):
     plan = Path()
     plan.header.frame_id = 'map'

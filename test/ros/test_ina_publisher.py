@@ -5,7 +5,6 @@ their total; follows new readings, survives a bad read (the other rails go on, t
 honours ~rails and ~ina260_rail."""
 import os
 import shutil
-import threading
 import time
 import unittest
 
@@ -14,6 +13,7 @@ import rostest
 import yaml
 from std_msgs.msg import Float64
 
+import pecc_fixtures as fx
 from pecc_ros1.testing import fake_sysfs as fs
 
 INA260_W = 6.5
@@ -29,36 +29,6 @@ def build_tree(sysfs_root):
     os.rename(staging, sysfs_root)
 
 
-class Recorder(object):
-    """Every Float64 received on a set of topics, with its arrival time."""
-
-    def __init__(self, topics):
-        self._lock = threading.Lock()
-        self.messages = {topic: [] for topic in topics}
-        self._subscribers = [rospy.Subscriber(topic, Float64, self._on_message, callback_args=topic)
-                             for topic in topics]
-
-    def _on_message(self, message, topic):
-        with self._lock:
-            self.messages[topic].append((time.monotonic(), message.data))
-
-    def latest(self, topic):
-        with self._lock:
-            return self.messages[topic][-1][1] if self.messages[topic] else None
-
-    def count_since(self, topic, since):
-        with self._lock:
-            return sum(1 for stamp, _ in self.messages[topic] if stamp >= since)
-
-    def wait_for(self, predicate, timeout_s):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not rospy.is_shutdown():
-            if predicate():
-                return True
-            time.sleep(0.02)
-        return predicate()
-
-
 class TestInaPublisher(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -66,7 +36,7 @@ class TestInaPublisher(unittest.TestCase):
         build_tree(cls.sysfs_root)
         topics = ['/ina_publisher/%s' % rail.lower() for rail in RAILS_W] + ['/ina_publisher/motors',
                                                                             '/ina_publisher/total']
-        cls.recorder = Recorder(topics)
+        cls.recorder = fx.Float64Recorder(topics)
         ready = cls.recorder.wait_for(lambda: all(cls.recorder.latest(t) is not None for t in topics), 30.0)
         assert ready, 'no message on some of %s' % topics
 

@@ -13,28 +13,11 @@ import unittest
 
 import rospy
 import rostest
-from std_msgs.msg import Float64
 
 import pecc_fixtures as fx
 from pecc_ros1.testing import fake_sysfs as fs
 
 RAILS_W = dict(fs.XAVIER_RAILS_W)
-
-
-class Recorder(object):
-    def __init__(self, topics):
-        self._lock = threading.Lock()
-        self.messages = {topic: [] for topic in topics}
-        self._subscribers = [rospy.Subscriber(topic, Float64, self._on_message, callback_args=topic)
-                             for topic in topics]
-
-    def _on_message(self, message, topic):
-        with self._lock:
-            self.messages[topic].append((time.monotonic(), message.data))
-
-    def since(self, topic, start):
-        with self._lock:
-            return [value for stamp, value in self.messages[topic] if stamp >= start]
 
 
 def channel_file(sysfs_root, rail):
@@ -47,7 +30,8 @@ class TestBlockedRail(unittest.TestCase):
         self.tmp = tempfile.mkdtemp(prefix='pecc_ina_blocked_')
         self.sysfs_root = os.path.join(self.tmp, 'sys')
         fs.make_ina3221_iio_tree(self.sysfs_root)
-        self.recorder = Recorder(['/ina_publisher/%s' % rail.lower() for rail in RAILS_W] + ['/ina_publisher/total'])
+        topics = ['/ina_publisher/%s' % rail.lower() for rail in RAILS_W] + ['/ina_publisher/total']
+        self.recorder = fx.Float64Recorder(topics)
         self.node = fx.Process('ina_publisher', ['__name:=ina_publisher', '_sysfs_root:=%s' % self.sysfs_root,
                                                  '_rate_hz:=50.0'])
         fx.wait_for(lambda: self.recorder.since('/ina_publisher/total', 0.0), 20.0, 'ina_publisher running')

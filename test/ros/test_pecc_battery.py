@@ -17,7 +17,6 @@ import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from sensor_msgs.msg import BatteryState
 
@@ -26,19 +25,12 @@ from pecc_ros1.ros.sim.demo_client import wait_until_metering
 from pecc_ros1.sim.routes import get_route
 from pecc_ros1.sim.session import route_goal_xy
 from pecc_ros1.srv import EstimateTask, EstimateTaskRequest, SetBudget
+import pecc_fixtures as fx
 import waiting
 
 wait_for = functools.partial(waiting.wait_for, period_s=0.05)
 GOAL_XY = route_goal_xy(get_route('RS'))
 NAN = float('nan')
-
-
-def pose(x_m, y_m):
-    msg = PoseStamped()
-    msg.header.frame_id = 'map'
-    msg.pose.position.x, msg.pose.position.y = x_m, y_m
-    msg.pose.orientation.w = 1.0
-    return msg
 
 
 def battery(voltage_v, charge_ah, percentage=NAN, capacity_ah=20.0):
@@ -89,7 +81,7 @@ class BatteryTest(unittest.TestCase):
 
     def run_task(self):
         """Start a task on RS; its ~status once its plan is known; the task is cancelled after."""
-        self.move_base.send_goal(MoveBaseGoal(target_pose=pose(*GOAL_XY)))
+        self.move_base.send_goal(MoveBaseGoal(target_pose=fx.pose_stamped(*GOAL_XY)))
         status = wait_for(lambda: self.status if self.status.task_active and math.isfinite(
             self.status.remaining_distance_m) and self.status.energy_consumed_j > 0 else None, 30.0, 'the task')
         with self.lock:
@@ -143,7 +135,8 @@ class BatteryTest(unittest.TestCase):
 
     def test_4_a_task_that_needs_more_than_is_left_is_flagged(self):
         self.publish_until_accepted(battery(25.0, 1.609375), self.accepted())  # 0.234375 Wh above the reserve
-        estimate = rospy.ServiceProxy('/pecc/estimate', EstimateTask)(EstimateTaskRequest(goal=pose(*GOAL_XY)))
+        request = EstimateTaskRequest(goal=fx.pose_stamped(*GOAL_XY))
+        estimate = rospy.ServiceProxy('/pecc/estimate', EstimateTask)(request)
         self.assertTrue(estimate.success, estimate.message)
         self.assertAlmostEqual(estimate.battery_available_j, 843.75, places=3)
         self.assertTrue(estimate.battery_insufficient)

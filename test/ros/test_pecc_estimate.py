@@ -16,7 +16,6 @@ import unittest
 import actionlib
 import rospy
 import rostest
-from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.srv import GetPlan, GetPlanRequest
 
@@ -28,18 +27,11 @@ from pecc_ros1.ros.sim.make_plan import REFUSAL
 from pecc_ros1.sim.routes import get_route
 from pecc_ros1.sim.session import route_goal_xy
 from pecc_ros1.srv import EstimateTask, EstimateTaskRequest
+import pecc_fixtures as fx
 import waiting
 
 wait_for = functools.partial(waiting.wait_for, period_s=0.05)
 ROUTE = get_route('RS')
-
-
-def pose(x_m, y_m):
-    msg = PoseStamped()
-    msg.header.frame_id = 'map'
-    msg.pose.position.x, msg.pose.position.y = x_m, y_m
-    msg.pose.orientation.w = 1.0
-    return msg
 
 
 class EstimateTest(unittest.TestCase):
@@ -53,7 +45,7 @@ class EstimateTest(unittest.TestCase):
         wait_until_metering('/pecc', 60.0)
 
     def ask(self, x_m, y_m, budget_j=0.0, rd_des_m=0.0):
-        request = EstimateTaskRequest(goal=pose(x_m, y_m), rd_des_m=rd_des_m, budget_j=budget_j)
+        request = EstimateTaskRequest(goal=fx.pose_stamped(x_m, y_m), rd_des_m=rd_des_m, budget_j=budget_j)
         return self.estimate(request)
 
     def test_1_idle_the_route_is_priced_on_make_plans_path_by_the_core(self):
@@ -92,7 +84,7 @@ class EstimateTest(unittest.TestCase):
         goal_xy = route_goal_xy(ROUTE)
         move_base = actionlib.SimpleActionClient('move_base', MoveBaseAction)
         self.assertTrue(move_base.wait_for_server(rospy.Duration(30.0)))
-        move_base.send_goal(MoveBaseGoal(target_pose=pose(goal_xy[0], goal_xy[1])))
+        move_base.send_goal(MoveBaseGoal(target_pose=fx.pose_stamped(goal_xy[0], goal_xy[1])))
         started_s = rospy.get_time()
         wait_for(lambda: rospy.get_time() > started_s + 15.0, 60.0, '15 s of the task')
         own = self.ask(goal_xy[0], goal_xy[1], budget_j=2500.0)
@@ -106,7 +98,7 @@ class EstimateTest(unittest.TestCase):
         self.assertIn(REFUSAL, other.message)
         make_plan = rospy.ServiceProxy('/move_base/make_plan', GetPlan)
         with self.assertRaises(rospy.ServiceException) as caught:
-            make_plan(GetPlanRequest(start=pose(0.0, 0.0), goal=pose(0.0, 3.0)))
+            make_plan(GetPlanRequest(start=fx.pose_stamped(0.0, 0.0), goal=fx.pose_stamped(0.0, 3.0)))
         self.assertIn(REFUSAL, str(caught.exception))
         move_base.cancel_all_goals()
 

@@ -15,7 +15,6 @@ import unittest
 import actionlib
 import rospy
 import rostest
-from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -24,18 +23,11 @@ from pecc_ros1.ros.sim.demo_client import wait_until_metering
 from pecc_ros1.sim.routes import get_route
 from pecc_ros1.sim.session import route_goal_xy
 from pecc_ros1.srv import SetBudget
+import pecc_fixtures as fx
 import waiting
 
 wait_for = functools.partial(waiting.wait_for, period_s=0.05)
 GOAL_XY = route_goal_xy(get_route('RS'))
-
-
-def pose(x_m, y_m):
-    msg = PoseStamped()
-    msg.header.frame_id = 'map'
-    msg.pose.position.x, msg.pose.position.y = x_m, y_m
-    msg.pose.orientation.w = 1.0
-    return msg
 
 
 class MarkersTest(unittest.TestCase):
@@ -79,7 +71,7 @@ class MarkersTest(unittest.TestCase):
 
     def test_markers_follow_the_task(self):
         self.assertTrue(self.set_budget(1000.0).success)  # RS needs ~2300 J: the budget runs out on the way
-        self.move_base.send_goal(MoveBaseGoal(target_pose=pose(*GOAL_XY)))
+        self.move_base.send_goal(MoveBaseGoal(target_pose=fx.pose_stamped(*GOAL_XY)))
         markers = self.next_markers(lambda m: m.get('plan_energy') is not None and m['plan_energy'].action == Marker.ADD
                                     and self.status is not None and self.status.energy_consumed_j > 100.0,
                                     'markers 100 J into the task')
