@@ -128,9 +128,10 @@ class BatteryTest(unittest.TestCase):
         status = self.run_task()
         self.assertAlmostEqual(status.budget_j, rospy.get_param('/pecc/budget'), places=6)
         self.assertTrue(math.isnan(status.battery_available_j))
-        diagnostics = wait_for(lambda: 'silent' in self.battery_diagnostics()[1] and self.battery_diagnostics(),
-                               20.0, 'the diagnostics to say so')
-        self.assertIn('tunable', diagnostics[2]['last task budget from'])
+        # Diagnostics published before this task still name the last one's budget: wait for this task's.
+        diagnostics = wait_for(lambda: 'tunable' in self.battery_diagnostics()[2]['last task budget from']
+                               and self.battery_diagnostics(), 20.0, 'the diagnostics to name the tunable budget')
+        self.assertIn('silent', diagnostics[1])
         self.assertGreaterEqual(int(diagnostics[2]['fallbacks to the tunable budget']), 1)
 
     def test_4_a_task_that_needs_more_than_is_left_is_flagged(self):

@@ -261,16 +261,23 @@ class SimAgrTest(unittest.TestCase):
 
     # ------------------------------------------------------------------ rails, clock
     def test_rails_publish_at_50_hz_of_sim_time_with_their_total(self):
-        start_s = rospy.get_time()
+        # Float64 rails carry no stamp: the recorder stamps them on arrival, and one topic's receive
+        # thread can wait ~50 ms of wall time (0.5 s of sim time at speed-up 10) for the GIL behind the
+        # others. So the rate is counted over everything recorded since setUpClass, where that lag is
+        # small beside the span, and the means over the last 4 s only.
         sim_sleep(4.0)
         end_s = rospy.get_time()
         with self.rec.lock:
-            window = dict((topic, [w for t, w in values if start_s + 0.5 <= t <= end_s - 0.5])
+            first_s = min(values[0][0] for values in self.rec.rails.values())
+            rates_hz = dict((topic, len([t for t, _ in values if first_s + 1.0 <= t <= end_s - 1.0])
+                             / (end_s - first_s - 2.0)) for topic, values in self.rec.rails.items())
+            last_w = dict((topic, [w for t, w in values if end_s - 4.0 <= t <= end_s - 0.5])
                           for topic, values in self.rec.rails.items())
-        for topic, values in window.items():
-            self.assertAlmostEqual(len(values) / (end_s - start_s - 1.0), 50.0, delta=4.0, msg=topic)
-        rails_w = sum(np.mean(window[topic]) for topic in RAIL_TOPICS)
-        self.assertAlmostEqual(np.mean(window['/ina_publisher/total']), rails_w, delta=0.01 * rails_w)
+        self.assertGreater(end_s - first_s, 6.0)
+        for topic, rate_hz in rates_hz.items():
+            self.assertAlmostEqual(rate_hz, 50.0, delta=2.0, msg=topic)
+        rails_w = sum(np.mean(last_w[topic]) for topic in RAIL_TOPICS)
+        self.assertAlmostEqual(np.mean(last_w['/ina_publisher/total']), rails_w, delta=0.01 * rails_w)
         self.assertGreater(rails_w, 10.0)
 
     def test_the_clock_runs_faster_than_wall_time(self):

@@ -43,6 +43,9 @@ ENERGY_TOLERANCE = (0.015, 0.035)
 DURATION_TOLERANCE_S = 1.0
 DISTANCE_TOLERANCE_M = 0.5
 LATENCY_TOLERANCE = 0.02   # the sweep pairs scans and commands from outside, the sim from inside
+# /cmd_vel carries no stamp: the sweep stamps each command on arrival, so a receive thread that waits for
+# the GIL adds its wait, times the sim's speed-up, to the latency it measures (never takes any away).
+DELIVERY_LAG_WALL_S = 0.005
 SWEEP_TIMEOUT_S = 120.0    # wall; the .test's time-limit is 150 s
 
 
@@ -99,6 +102,7 @@ class TestSweepSimAgr(unittest.TestCase):
         self.assertEqual(sorted((run['f_hz'], run['s_max_mps']) for run in runs), sorted(PAIRS), output)
         self.assertEqual(sorted(tasks), sorted(PAIRS), 'the pairs the sim drove at')
         route_length_m = get_route(ROUTE).length_m
+        delivery_lag_s = DELIVERY_LAG_WALL_S * rospy.get_param(SIM + '/speedup')
         for run in runs:
             where = 'f %.4g GHz, s_max %.1f m/s' % (run['f_hz'] / 1e9, run['s_max_mps'])
             self.assertEqual(len(tasks[(run['f_hz'], run['s_max_mps'])]), 1, where)
@@ -131,13 +135,14 @@ class TestSweepSimAgr(unittest.TestCase):
                 self.assertTrue(math.isfinite(run[column]) and run[column] > 0.0, '%s: %s' % (where, column))
             self.assertLessEqual(run['latency_mean_s'], run['latency_p95_s'], where)
             self.assertLessEqual(run['latency_p95_s'], run['latency_max_s'], where)
-            self.assertAlmostEqual(run['latency_mean_s'], truth['latency_mean_s'],
-                                   delta=LATENCY_TOLERANCE * truth['latency_mean_s'], msg=where)
-            self.assertAlmostEqual(run['latency_p95_s'], truth['latency_p95_s'],
-                                   delta=LATENCY_TOLERANCE * truth['latency_p95_s'], msg=where)
+            for column in ('latency_mean_s', 'latency_p95_s'):
+                self.assertWithin(run[column], truth[column], LATENCY_TOLERANCE * truth[column],
+                                  LATENCY_TOLERANCE * truth[column] + delivery_lag_s, '%s: %s' % (where, column))
             # no latency spanning the idle time before the run (a scan left over from the previous goal)
             self.assertLess(run['latency_max_s'], 1.5 * truth['latency_p95_s'], where)
-            self.assertAlmostEqual(run['rd_m'], truth['rd_m'], delta=0.03 * truth['rd_m'], msg=where)
+            rd_lag_m = truth['rd_m'] * delivery_lag_s / truth['latency_mean_s']
+            self.assertWithin(run['rd_m'], truth['rd_m'], 0.03 * truth['rd_m'], 0.03 * truth['rd_m'] + rd_lag_m,
+                              where + ': RD')
         by_f = dict((run['f_hz'], run) for run in runs)
         # the frequency reached the sim's planning loop: slower CPU, longer e2e latency
         self.assertGreater(by_f[F_LOW_HZ]['latency_mean_s'], 1.2 * by_f[F_MAX_HZ]['latency_mean_s'])
