@@ -9,8 +9,9 @@ kept in --cache), then only PECC-cal's runs are repeated for every combination o
 (NAME=v1,v2,...; NAME one of CalibratedPolicy.TUNABLES). Printed per setting, over the runs whose budget
 is feasible: mean EBU, overrun rate (EBU > 1.02), the largest EBU, mean time / oracle, and over the runs
 where the fastest RD-feasible pair fitted the budget in hindsight, how often PECC-cal started with it
-and its mean time / that pair's. Sorted: settings that meet the overrun and max-EBU targets first, then
-by time / oracle, then by EBU. Tune here on seeds that the reports do not use.
+and its mean time / that pair's; then the grid's EBU ceiling (metrics.ebu_ceiling). Sorted: settings
+that meet the overrun and max-EBU targets first, then by time / oracle, then by EBU. Tune here on
+seeds that the reports do not use.
 """
 import argparse
 import collections
@@ -93,6 +94,10 @@ def figures(rows, oracle_runs):
     started_fastest = [row for row, pair in fastest_fits
                        if (row['first_f_hz'], row['first_s_max_mps']) == (pair.f_hz, pair.s_max_mps)]
     ebus = [row['ebu'] for row in feasible]
+    # metrics.ebu_ceiling, with this module's own test of the fastest pair (the rows may lack it)
+    ceiling = [pair.energy_j / row['budget_j'] for row, pair in fastest_fits]
+    ceiling += [1.0] * (len(feasible) - len(fastest_fits))
+    fits_ids = set(id(row) for row, _ in fastest_fits)
     return Figures([
         ('feasible_runs', len(feasible)),
         ('mean_ebu_feasible', metrics.mean(ebus)),
@@ -104,6 +109,12 @@ def figures(rows, oracle_runs):
         ('started_fastest_rate', len(started_fastest) / float(len(fastest_fits)) if fastest_fits else math.nan),
         ('time_ratio_fastest', metrics.mean(row['duration_s'] / pair.duration_s for row, pair in fastest_fits)),
         ('mean_ebu_all', metrics.mean(row['ebu'] for row in rows)),
+        ('ebu_ceiling', metrics.mean(ceiling)),
+        ('fastest_pair_ebu_where_it_fits', metrics.mean(ceiling[:len(fastest_fits)])),
+        ('mean_ebu_where_fastest_fits', metrics.mean(row['ebu'] for row, _ in fastest_fits)),
+        ('mean_ebu_elsewhere', metrics.mean(row['ebu'] for row in feasible if id(row) not in fits_ids)),
+        ('oracle_ebu_elsewhere', metrics.mean(row['oracle_energy_j'] / row['budget_j'] for row in feasible
+                                              if id(row) not in fits_ids)),
     ])
 
 
@@ -156,6 +167,15 @@ def main(argv=None):
             table.append((setting, result))
             print('%s  %s  (%.0f s)' % (_short(setting, space), _line(result), time.time() - started))
             sys.stdout.flush()
+    if table:
+        first = table[0][1]
+        print('EBU ceiling of this grid (metrics.ebu_ceiling): %.4f; the fastest pair fits on %d of %d feasible '
+              'runs, its EBU there %.4f; the oracle\'s EBU on the others %.4f'
+              % (first['ebu_ceiling'], first['fastest_fits_runs'], first['feasible_runs'],
+                 first['fastest_pair_ebu_where_it_fits'], first['oracle_ebu_elsewhere']))
+        for setting, result in table:
+            print('%s  EBU where the fastest pair fits %.4f, elsewhere %.4f' % (
+                _short(setting, space), result['mean_ebu_where_fastest_fits'], result['mean_ebu_elsewhere']))
     print('\nranked:')
     for setting, result in sorted(table, key=lambda item: (not all(meets(item[1])[:1]),
                                                            round(item[1]['mean_time_ratio_oracle'], 4),

@@ -104,7 +104,18 @@ def oracle_summary(rows):
         ('feasible_runs', len(feasible)),
         ('mean_rtt', mean(row['ee_duration_s'] / row['oracle_duration_s'] for row in feasible)),
         ('mean_ebu', mean(row['oracle_energy_j'] / row['budget_j'] for row in feasible)),
+        ('ebu_ceiling', ebu_ceiling(feasible)),
     ])
+
+
+def ebu_ceiling(feasible_rows):
+    # type: (Sequence[Mapping]) -> float
+    """The highest mean EBU a controller can reach without driving slower than the fastest RD-feasible
+    pair where that pair fits the budget: that pair's own EBU there (a faster robot spends no more), and
+    exactly 1.0 on every other run. TARGET_MEAN_EBU above this cannot be met together with the
+    time targets."""
+    return mean(row['oracle_energy_j'] / row['budget_j'] if row.get('fastest_fits') else 1.0
+                for row in feasible_rows)
 
 
 def summarize(rows, controllers):

@@ -142,7 +142,11 @@ def targets_markdown(result):
     oracle = metrics.oracle_summary(result.rows)
     lines += ['', 'For reference, the hindsight oracle (the fastest constant pair within budget, known after '
               'the fact) on the %d feasible runs: mean RTT %s, mean EBU %s.'
-              % (oracle['feasible_runs'], _number(oracle['mean_rtt']), _number(oracle['mean_ebu']))]
+              % (oracle['feasible_runs'], _number(oracle['mean_rtt']), _number(oracle['mean_ebu'])),
+              '', 'EBU ceiling: %s. That is the mean EBU of a controller that drives the fastest RD-feasible '
+              'pair wherever it fits the budget (it then spends what that pair spends) and ends exactly on the '
+              'budget on every other feasible run. A mean EBU above it is not reachable without driving slower.'
+              % _number(oracle['ebu_ceiling'], 4)]
     return lines
 
 

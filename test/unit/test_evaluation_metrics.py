@@ -126,3 +126,14 @@ def test_oracle_summary_uses_ees_feasible_rows():
     summary = metrics.oracle_summary(rows)
     assert summary['feasible_runs'] == 1
     assert summary['mean_rtt'] == pytest.approx(1.25) and summary['mean_ebu'] == pytest.approx(0.95)
+    assert summary['ebu_ceiling'] == pytest.approx(1.0)  # the fastest pair does not fit: 1.0
+
+
+def test_ebu_ceiling_takes_the_fastest_pairs_ebu_where_it_fits_and_1_elsewhere():
+    rows = [row('EE', mode='ee', seed=0, ee_duration_s=100.0, oracle_energy_j=800.0, fastest_fits=True),
+            row('EE', mode='ee', seed=1, ee_duration_s=100.0, oracle_energy_j=990.0, fastest_fits=False),
+            row('EE', mode='ee', seed=2, ee_duration_s=100.0, oracle_energy_j=900.0, fastest_fits=True)]
+    budget_j = rows[0]['budget_j']
+    assert metrics.ebu_ceiling(rows) == pytest.approx((800.0 / budget_j + 1.0 + 900.0 / budget_j) / 3.0)
+    assert metrics.oracle_summary(rows)['ebu_ceiling'] == pytest.approx(metrics.ebu_ceiling(rows))
+    assert math.isnan(metrics.ebu_ceiling([]))
