@@ -350,6 +350,14 @@ class Float64Recorder(object):
     def count_since(self, topic, since):
         return len(self.since(topic, since))
 
+    def wait_quiet(self, topics, quiet_s=0.3, timeout_s=10.0):
+        """Until none of topics has had a message for quiet_s (a stream the test stopped has drained);
+        returns the time.monotonic() it was quiet from."""
+        def quiet():
+            now = time.monotonic()
+            return all(not self.since(topic, now - quiet_s) for topic in topics) and now
+        return wait_for(quiet, timeout_s, '%s quiet for %.1f s' % (', '.join(topics), quiet_s))
+
     def wait_for(self, predicate, timeout_s):
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline and not rospy.is_shutdown():

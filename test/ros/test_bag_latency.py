@@ -63,8 +63,9 @@ class TestLatencyOnBag(unittest.TestCase):
               % (mean_got, len(got), mean_bag, len(expected), sim['latency_mean_s'], step_s))
         self.assertGreaterEqual(len(got), 0.95 * len(expected))
         self.assertLessEqual(len(got), len(expected) + 2)
-        # A command's time is the played clock at its arrival: up to one clock step behind its record time.
-        self.assertLess(abs(mean_got - mean_bag), step_s + 0.002)
+        # A command's time is the played clock at its arrival: up to one clock step behind its record time,
+        # plus what the monitor's receive threads wait (5 ms of wall time allowed, x the playback rate).
+        self.assertLess(abs(mean_got - mean_bag), step_s + 0.002 + 0.005 * rate)
         self.assertAlmostEqual(mean_got / sim['latency_mean_s'], 1.0, delta=0.03)
 
 

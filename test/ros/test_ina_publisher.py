@@ -74,8 +74,7 @@ class TestInaPublisher(unittest.TestCase):
         with open(path, 'w') as handle:
             handle.write('garbage\n')
         try:
-            time.sleep(0.5)                  # messages already in flight drain
-            start = time.monotonic()
+            start = self.recorder.wait_quiet(['/ina_publisher/gpu', '/ina_publisher/total'])
             time.sleep(1.0)
             self.assertEqual(self.recorder.count_since('/ina_publisher/gpu', start), 0)
             self.assertEqual(self.recorder.count_since('/ina_publisher/total', start), 0)

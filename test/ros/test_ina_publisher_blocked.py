@@ -43,9 +43,9 @@ class TestBlockedRail(unittest.TestCase):
             threading.Thread(target=lambda: open(fifo, 'w').close(), daemon=True).start()
         shutil.rmtree(self.tmp, ignore_errors=True)
 
-    def window(self, seconds=1.0):
-        time.sleep(0.3)  # messages in flight drain
-        start = time.monotonic()
+    def window(self, stopped, seconds=1.0):
+        """A window of seconds that starts once the stopped topics have drained."""
+        start = self.recorder.wait_quiet(['/ina_publisher/%s' % topic for topic in stopped])
         time.sleep(seconds)
         return start
 
@@ -53,7 +53,7 @@ class TestBlockedRail(unittest.TestCase):
         gpu = channel_file(self.sysfs_root, 'GPU')
         os.remove(gpu)
         os.mkfifo(gpu)  # opening it for reading blocks until someone writes: a driver that hangs
-        start = self.window()
+        start = self.window(['gpu', 'total'])
         self.assertGreater(len(self.recorder.since('/ina_publisher/cpu', start)), 20, 'the other rails go on')
         self.assertGreater(len(self.recorder.since('/ina_publisher/soc', start)), 20)
         self.assertEqual(self.recorder.since('/ina_publisher/gpu', start), [])
@@ -63,7 +63,7 @@ class TestBlockedRail(unittest.TestCase):
         for reading_mw in ('-5000', '1' + '0' * 30):  # -5 W, 1e27 W
             with open(cpu, 'w') as stream:
                 stream.write(reading_mw + '\n')
-            start = self.window()
+            start = self.window(['cpu'])
             self.assertEqual(self.recorder.since('/ina_publisher/cpu', start), [], reading_mw)
             self.assertGreater(len(self.recorder.since('/ina_publisher/soc', start)), 20)
         started = time.monotonic()

@@ -79,14 +79,17 @@ class BatteryTest(unittest.TestCase):
         with self.lock:
             return self.diagnostics.get('pecc: Battery')
 
-    def run_task(self):
-        """Start a task on RS; its ~status once its plan is known; the task is cancelled after."""
+    def run_task(self, while_active=None):
+        """Start a task on RS; its ~status once its plan is known; while_active() is called before the
+        task is cancelled."""
         self.move_base.send_goal(MoveBaseGoal(target_pose=fx.pose_stamped(*GOAL_XY)))
         status = wait_for(lambda: self.status if self.status.task_active and math.isfinite(
             self.status.remaining_distance_m) and self.status.energy_consumed_j > 0 else None, 30.0, 'the task')
         with self.lock:
             type(self).status = None  # the class's: the callbacks write there
         status = wait_for(lambda: self.status, 10.0, 'a status after the plan')
+        if while_active is not None:
+            while_active()
         self.move_base.cancel_all_goals()
         wait_for(lambda: self.move_base.get_state() not in (GoalStatus.ACTIVE, GoalStatus.PENDING), 30.0, 'the cancel')
         wait_for(lambda: self.status is not None and not self.status.task_active, 30.0, 'the task to end')
@@ -143,9 +146,11 @@ class BatteryTest(unittest.TestCase):
         self.assertTrue(estimate.battery_insufficient)
         self.assertIn('the battery has 844 J left', estimate.message)
         self.battery_pub.publish(battery(25.0, 1.609375))
-        status = self.run_task()
+        # The flag holds while the task runs (it is cleared at its end): the WARN is awaited before the cancel.
+        status = self.run_task(while_active=lambda: wait_for(
+            lambda: self.battery_diagnostics()[0] == 1 and 'needs at least' in self.battery_diagnostics()[1],
+            20.0, 'the diagnostics to WARN for this task'))
         self.assertTrue(status.battery_insufficient)
-        self.assertEqual(self.battery_diagnostics()[0], 1)  # WARN
 
     def test_5_sim_agr_publishes_its_battery_from_its_true_energy(self):
         with self.lock:

@@ -172,7 +172,8 @@ class TestSensorFaults(unittest.TestCase):
         self.wait_diagnostic('Power rails', lambda level, message, values: level == 1 and 'gpu' in message,
                              'a stale warning naming gpu')
         first = self.observer.status
-        time.sleep(2.0)
+        # Rails are stamped on arrival: 4 s keeps a receive thread's lag well inside the 1.5 W allowed.
+        time.sleep(4.0)
         last = self.observer.status
         self.assertTrue(last.sensor_stale)
         rate_w = (last.energy_consumed_j - first.energy_consumed_j) / (last.header.stamp - first.header.stamp).to_sec()
@@ -216,7 +217,7 @@ class TestSilentRail(unittest.TestCase):
         fx.wait_for(lambda: self.observer.diagnostic('Power rails')
                     and self.observer.diagnostic('Power rails')[:2] == (1, only_motors), 5.0,
                     'a stale warning naming motors alone')
-        self.assertTrue(self.observer.status.sensor_stale)
+        fx.wait_for(lambda: self.observer.status.sensor_stale, 3.0, '~status to say sensor_stale')
         move_base.send_goal('s1')
         fx.wait_for(lambda: self.observer.rosout_lines(containing='task s1: Decision('), 5.0, 'the s1 decision')
         fx.wait_for(lambda: fx.finite(self.observer.status.s_max_mps), 5.0, 'the pair in ~status')
@@ -224,7 +225,8 @@ class TestSilentRail(unittest.TestCase):
         predicted_w = self.profile.lookup(self.observer.status.f_hz, self.observer.status.s_max_mps)[0]
         self.assertGreater(predicted_w, fx.TOTAL_POWER_W + 5.0, 'the test needs a prediction above the live rails')
         first = self.observer.status
-        time.sleep(2.0)
+        # Rails are stamped on arrival: 4 s keeps a receive thread's lag well inside the 1.5 W allowed.
+        time.sleep(4.0)
         last = self.observer.status
         self.assertTrue(last.sensor_stale)
         rate_w = (last.energy_consumed_j - first.energy_consumed_j) / (last.header.stamp - first.header.stamp).to_sec()
@@ -295,7 +297,7 @@ class TestPoseTimeout(unittest.TestCase):
         self.assertIn('pose lost', message)
         self.assertIn('~pose_timeout_s %.1f' % self.POSE_TIMEOUT_S, message)
         self.assertGreater(float(values['pose age [s]']), self.POSE_TIMEOUT_S)
-        self.assertTrue(self.observer.rosout_lines(containing='pose lost'))
+        fx.wait_for(lambda: self.observer.rosout_lines(containing='pose lost'), 3.0, "'pose lost' on /rosout")
         fx.wait_for(lambda: math.isnan(self.observer.status.remaining_distance_m), 3.0, 'd_r unknown')
         held = len(self.decisions())
         # A budget that asks for a much faster pair: with the last pose still taken for the robot's, it

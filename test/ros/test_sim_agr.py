@@ -70,7 +70,8 @@ class Recorder(object):
         rospy.Subscriber(SIM + '/last_task', String, self._on_task, queue_size=10)
         rospy.Subscriber(SIM + '/true_energy_j', Float64, self._append(self.energy), queue_size=50)
         for topic in self.rails:
-            rospy.Subscriber(topic, Float64, self._on_rail, callback_args=topic, queue_size=200)
+            # No queue limit: rospy drops the oldest of a bigger batch than queue_size read at once.
+            rospy.Subscriber(topic, Float64, self._on_rail, callback_args=topic)
 
     def _append(self, values):
         def callback(message):
@@ -256,8 +257,13 @@ class SimAgrTest(unittest.TestCase):
             cpufreq.restore(snapshot)
         self.assertGreater(len(fast), 8)
         self.assertGreater(len(slow), 5)
-        self.assertAlmostEqual(np.median(fast), compute.nominal_latency_s(F_MAX_HZ, 1.0), delta=0.05 * 0.5)
-        self.assertAlmostEqual(np.median(slow), compute.nominal_latency_s(F_LOW_HZ, 1.0), delta=0.05 * 0.55)
+        # /cmd_vel is stamped on arrival: a receive thread behind adds its wait x the speed-up (5 ms of
+        # wall time allowed), one behind /clock takes up to a clock step away.
+        lag_s, step_s = 0.005 * rospy.get_param(SIM + '/speedup'), 1.0 / 50.0
+        for latencies, f_hz, tolerance_s in ((fast, F_MAX_HZ, 0.05 * 0.5), (slow, F_LOW_HZ, 0.05 * 0.55)):
+            nominal_s = compute.nominal_latency_s(f_hz, 1.0)
+            self.assertGreaterEqual(np.median(latencies), nominal_s - tolerance_s - step_s, f_hz)
+            self.assertLessEqual(np.median(latencies), nominal_s + tolerance_s + lag_s, f_hz)
 
     # ------------------------------------------------------------------ rails, clock
     def test_rails_publish_at_50_hz_of_sim_time_with_their_total(self):
@@ -268,11 +274,14 @@ class SimAgrTest(unittest.TestCase):
         sim_sleep(4.0)
         end_s = rospy.get_time()
         with self.rec.lock:
-            first_s = min(values[0][0] for values in self.rec.rails.values())
+            # Messages that arrived before this process had the clock are stamped 0: not counted.
+            first_s = max(min([t for t, _ in values if t > 0.0] or [end_s]) for values in self.rec.rails.values())
             rates_hz = dict((topic, len([t for t, _ in values if first_s + 1.0 <= t <= end_s - 1.0])
                              / (end_s - first_s - 2.0)) for topic, values in self.rec.rails.items())
             last_w = dict((topic, [w for t, w in values if end_s - 4.0 <= t <= end_s - 0.5])
                           for topic, values in self.rec.rails.items())
+        rospy.loginfo('rails over %.1f s of sim time: %s', end_s - first_s - 2.0,
+                      ', '.join('%s %.2f Hz' % item for item in sorted(rates_hz.items())))
         self.assertGreater(end_s - first_s, 6.0)
         for topic, rate_hz in rates_hz.items():
             self.assertAlmostEqual(rate_hz, 50.0, delta=2.0, msg=topic)

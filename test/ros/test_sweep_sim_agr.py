@@ -46,6 +46,7 @@ LATENCY_TOLERANCE = 0.02   # the sweep pairs scans and commands from outside, th
 # /cmd_vel carries no stamp: the sweep stamps each command on arrival, so a receive thread that waits for
 # the GIL adds its wait, times the sim's speed-up, to the latency it measures (never takes any away).
 DELIVERY_LAG_WALL_S = 0.005
+RECEIVE_STALL_WALL_S = 0.05  # the largest latency can come from one such wait: allowed once, for the max
 SWEEP_TIMEOUT_S = 120.0    # wall; the .test's time-limit is 150 s
 
 
@@ -102,7 +103,8 @@ class TestSweepSimAgr(unittest.TestCase):
         self.assertEqual(sorted((run['f_hz'], run['s_max_mps']) for run in runs), sorted(PAIRS), output)
         self.assertEqual(sorted(tasks), sorted(PAIRS), 'the pairs the sim drove at')
         route_length_m = get_route(ROUTE).length_m
-        delivery_lag_s = DELIVERY_LAG_WALL_S * rospy.get_param(SIM + '/speedup')
+        speedup = rospy.get_param(SIM + '/speedup')
+        delivery_lag_s = DELIVERY_LAG_WALL_S * speedup
         for run in runs:
             where = 'f %.4g GHz, s_max %.1f m/s' % (run['f_hz'] / 1e9, run['s_max_mps'])
             self.assertEqual(len(tasks[(run['f_hz'], run['s_max_mps'])]), 1, where)
@@ -139,7 +141,7 @@ class TestSweepSimAgr(unittest.TestCase):
                 self.assertWithin(run[column], truth[column], LATENCY_TOLERANCE * truth[column],
                                   LATENCY_TOLERANCE * truth[column] + delivery_lag_s, '%s: %s' % (where, column))
             # no latency spanning the idle time before the run (a scan left over from the previous goal)
-            self.assertLess(run['latency_max_s'], 1.5 * truth['latency_p95_s'], where)
+            self.assertLess(run['latency_max_s'], 1.5 * truth['latency_p95_s'] + RECEIVE_STALL_WALL_S * speedup, where)
             rd_lag_m = truth['rd_m'] * delivery_lag_s / truth['latency_mean_s']
             self.assertWithin(run['rd_m'], truth['rd_m'], 0.03 * truth['rd_m'], 0.03 * truth['rd_m'] + rd_lag_m,
                               where + ': RD')

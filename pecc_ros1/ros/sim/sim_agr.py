@@ -254,20 +254,29 @@ class SimAgrNode(object):
             self._made_temp_root = True
         return make_cpufreq_tree(self.sysfs_root)
 
+    def _wall_second_of(self, rate_hz):
+        # type: (float) -> int
+        """A publisher queue holding one wall-clock second of a topic at the speed-up: rospy drops a
+        connection's oldest message once its queue is full, and a writer thread starved for a tenth of a
+        second would otherwise lose rail samples at speed-up 10."""
+        return max(10, int(math.ceil(rate_hz * self.speedup)))
+
     def _make_publishers(self):
         action = '/' + self.action_name.strip('/')
         self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
         self.plan_pub = rospy.Publisher(self.plan_topic, Path, queue_size=4)
         self.current_goal_pub = rospy.Publisher(action + '/current_goal', PoseStamped, queue_size=2)
         self.goal_pub = rospy.Publisher(action + '/goal', MoveBaseActionGoal, queue_size=2)
-        self.odom_pub = rospy.Publisher('/odom', Odometry, queue_size=10)
+        self.odom_pub = rospy.Publisher('/odom', Odometry, queue_size=self._wall_second_of(self.odom_rate_hz))
         # What tf2_ros.TransformBroadcaster does, without tf2_py (broken on Melodic + Python 3).
         self.tf_pub = rospy.Publisher('/tf', TFMessage, queue_size=20)
-        self.scan_pub = rospy.Publisher('/scan', LaserScan, queue_size=10)
-        self.cmd_pub = rospy.Publisher('/cmd_vel', Twist, queue_size=10)
+        # A scan and a command per planning cycle (at most ~20 Hz of sim time).
+        self.scan_pub = rospy.Publisher('/scan', LaserScan, queue_size=self._wall_second_of(20.0))
+        self.cmd_pub = rospy.Publisher('/cmd_vel', Twist, queue_size=self._wall_second_of(20.0))
+        rail_queue = self._wall_second_of(self.rail_rate_hz)
         self.rail_pubs = dict((rail, rospy.Publisher('%s/%s' % (self.rail_namespace, topic_name_for(rail)),
-                                                     Float64, queue_size=50)) for rail in compute.RAILS)
-        self.total_pub = rospy.Publisher(self.rail_namespace + '/total', Float64, queue_size=50)
+                                                     Float64, queue_size=rail_queue)) for rail in compute.RAILS)
+        self.total_pub = rospy.Publisher(self.rail_namespace + '/total', Float64, queue_size=rail_queue)
         self.energy_pub = rospy.Publisher('~true_energy_j', Float64, queue_size=10)
         self.last_task_pub = rospy.Publisher('~last_task', String, queue_size=1, latch=True)
 
