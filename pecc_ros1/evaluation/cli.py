@@ -23,7 +23,7 @@ import time
 from typing import Callable, Dict, List, Optional, Sequence
 
 from pecc_ros1.evaluation import grid, metrics
-from pecc_ros1.evaluation.cluster import parse_scheduler
+from pecc_ros1.evaluation.cluster import ClusterError, parse_scheduler
 from pecc_ros1.evaluation.worlds import WorldError, worlds_from_args, write_outputs
 from pecc_ros1.profile import Profile, ProfileError, default_profile_path
 
@@ -211,7 +211,7 @@ def _main(argv, backend, compare_function):
     try:
         results = grid.run_worlds(spec, profile, _backends(args.world_list, backend), jobs=args.jobs,
                                   progress=not args.quiet, scheduler=args.scheduler)
-    except ValueError as error:
+    except (ValueError, ClusterError) as error:
         sys.stderr.write('pecc_evaluate: error: %s\n' % error)
         return 2
     result = next(iter(results.values()))

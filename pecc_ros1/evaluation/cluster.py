@@ -26,6 +26,12 @@ if TYPE_CHECKING:  # imported where used: only when --scheduler is given
 
 LOG = logging.getLogger(__name__)
 _LOCAL = re.compile(r'^local:(\d+)$')
+_PACKAGE_HINT = ("start dask scheduler and dask worker from this package's venv with the package on PYTHONPATH "
+                 "(docs/tools.md, pecc_evaluate, 'On a dask cluster')")
+
+
+class ClusterError(Exception):
+    """The cluster could not be reached, or its workers cannot run the grid (one line for the user)."""
 
 
 def parse_scheduler(text):
@@ -88,13 +94,26 @@ class DaskExecutor(object):
                                             dashboard_address=':0')
             self.client = Client(self.cluster)
         else:
-            self.client = Client(self.address)
+            try:
+                self.client = Client(self.address)
+            except (OSError, TimeoutError) as error:
+                raise ClusterError('--scheduler %s: no scheduler reached (%s)' % (self.address, error))
         try:
             self.set_context(self.context)
-        except Exception:
+        except Exception as error:
             self.__exit__(None, None, None)
-            raise
+            raise self._worker_error(error, 'sending the grid to the workers')
         return self
+
+    def _worker_error(self, error, doing):
+        # type: (BaseException, str) -> BaseException
+        """A ClusterError for a scheduler or worker that cannot import the package (it cannot unpickle
+        the grid's functions); any other error as it is."""
+        text = str(error)
+        if isinstance(error, ImportError) or 'No module named' in text or 'deserializ' in text:
+            return ClusterError('--scheduler %s: %s failed, the scheduler or a worker cannot import the package '
+                                '(%s): %s' % (self.address or 'local', doing, text, _PACKAGE_HINT))
+        return error
 
     def _started(self):
         # type: () -> Client
@@ -137,6 +156,9 @@ class DaskExecutor(object):
         except KeyboardInterrupt:
             self.interrupted = True
             self._cancel(futures)
+        except Exception as error:
+            self._cancel(futures)
+            raise self._worker_error(error, 'running the grid')
         finally:
             if progress is not None:
                 progress.close()

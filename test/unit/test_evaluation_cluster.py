@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from pecc_ros1.evaluation import grid, report
-from pecc_ros1.evaluation.cluster import parse_scheduler
+from pecc_ros1.evaluation import cli, grid, report
+from pecc_ros1.evaluation.cluster import ClusterError, DaskExecutor, parse_scheduler
 from pecc_ros1.evaluation.worlds import World
 from pecc_ros1.profile import Profile
 
@@ -129,3 +129,73 @@ def test_ctrl_c_on_a_cluster_writes_what_finished_marked_partial(tmp_path):
     # What had come back when the signal came (seeds 0 and 1 may or may not have), never seed 2's.
     assert summary['controllers'].get('EE', {}).get('runs', 0) in (0, 3, 6)
     assert 'Partial: the grid was interrupted' in io.open(os.path.join(out, report.REPORT_MD), encoding='utf-8').read()
+
+
+def _cli_on(tmp_path, scheduler):
+    profile_csv = str(tmp_path / 'profile.csv')
+    fake_profile().write_csv(profile_csv)
+    return cli.main(['--out', str(tmp_path / 'out'), '--profile', profile_csv, '--scheduler', scheduler] + GRID,
+                    backend=FakeBackend())
+
+
+def test_a_scheduler_that_cannot_be_reached_is_one_line_and_exit_2(tmp_path, capsys):
+    import dask
+    with dask.config.set({'distributed.comm.timeouts.connect': '1s'}):
+        assert _cli_on(tmp_path, 'tcp://127.0.0.1:1') == 2
+    err = capsys.readouterr().err
+    assert err.startswith('pecc_evaluate: error: --scheduler tcp://127.0.0.1:1: no scheduler reached')
+    assert err.count('\n') == 1 and 'Traceback' not in err
+
+
+def _free_port():
+    import socket
+    with socket.socket() as probe:
+        probe.bind(('127.0.0.1', 0))
+        return probe.getsockname()[1]
+
+
+def _wait_for_line(log_path, text, timeout_s=60.0):
+    """Until a dask process's log (its stderr, a file: a pipe left unread could block it) has text."""
+    deadline = time.time() + timeout_s
+    while time.time() < deadline:
+        with io.open(log_path, encoding='utf-8', errors='replace') as stream:
+            if text in stream.read():
+                return
+        time.sleep(0.1)
+    raise AssertionError('no %r in %s' % (text, log_path))
+
+
+def test_a_cluster_without_the_package_is_named_in_one_line(tmp_path, capsys):
+    """The mistake docs/tools.md warns of: dask scheduler and worker started without the package on
+    PYTHONPATH (and outside the checkout) cannot unpickle the grid."""
+    dask_cli = os.path.join(os.path.dirname(sys.executable), 'dask')
+    if not os.path.exists(dask_cli):
+        pytest.skip('no dask command beside %s' % sys.executable)
+    environment = dict((k, v) for k, v in os.environ.items() if k != 'PYTHONPATH')
+    address = 'tcp://127.0.0.1:%d' % _free_port()
+    started = []
+    try:
+        for name, arguments, ready in (
+                ('scheduler', ['--port', address.rsplit(':', 1)[1], '--no-dashboard'], 'Scheduler at'),
+                ('worker', [address, '--nthreads', '1', '--no-dashboard'], 'Starting established')):
+            log_path = str(tmp_path / (name + '.log'))
+            with open(log_path, 'w') as log:
+                started.append(subprocess.Popen([dask_cli, name] + arguments, cwd=str(tmp_path), env=environment,
+                                                stderr=log, stdout=subprocess.DEVNULL))
+            _wait_for_line(log_path, ready)
+        assert _cli_on(tmp_path, address) == 2
+    finally:
+        for process in reversed(started):
+            process.terminate()
+            process.wait(30)
+    err = capsys.readouterr().err
+    assert 'cannot import the package' in err and 'PYTHONPATH' in err, err
+    assert err.count('\n') == 1 and 'Traceback' not in err, err
+
+
+def test_other_errors_on_the_cluster_are_not_renamed():
+    executor = DaskExecutor('local:1', grid._init_worker, (None, {}, None))
+    error = ValueError('a bug in a run')
+    assert executor._worker_error(error, 'running the grid') is error
+    named = executor._worker_error(Exception('ModuleNotFoundError("No module named \'pecc_ros1\'")'), 'x')
+    assert isinstance(named, ClusterError) and '--scheduler local: x failed' in str(named)
