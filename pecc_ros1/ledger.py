@@ -64,9 +64,10 @@ class TaskLedger(object):
 
 
 class LedgerWriter(object):
-    """A TaskLedger written by a thread of its own: append() only queues (at most max_queued records;
-    beyond, the record is refused and counted), the thread writes, and retries every retry_s after a
-    failure. state() says what is pending and why; close() hands what is left to a fallback file."""
+    """A TaskLedger written by a thread of its own: append() only queues (at most max_queued records
+    not yet on disk, those the thread is writing or retrying included; beyond, the record is refused and
+    counted), the thread writes, and retries every retry_s after a failure. state() says what is pending
+    and why; close() hands what is left to a fallback file."""
 
     def __init__(self, path, max_queued=1000, retry_s=5.0, stuck_after_s=2.0):
         # type: (str, int, float, float) -> None
@@ -89,10 +90,12 @@ class LedgerWriter(object):
         # type: (Dict) -> bool
         """Queue record for the writer; False (logged, counted) when the queue is full or closed."""
         with self._cv:
-            if self._stopping or len(self._queue) >= self.max_queued:
+            # The thread moves the queue into ledger.pending before it writes: both wait for the disk.
+            waiting = len(self._queue) + len(self.ledger.pending)
+            if self._stopping or waiting >= self.max_queued:
                 self.refused += 1
                 LOG.error('ledger %s: %d record(s) already wait for the disk; task %s not queued',
-                          self.path, len(self._queue), record.get('task_id'))
+                          self.path, waiting, record.get('task_id'))
                 return False
             self._queue.append(json_safe(record))
             self._cv.notify_all()

@@ -70,9 +70,29 @@ def test_a_full_queue_refuses_and_counts(tmp_path):
     os.mkfifo(path)
     writer = LedgerWriter(path, max_queued=2)
     results = [writer.append({'task_id': 't%d' % k}) for k in range(5)]
-    assert results.count(False) >= 2 and writer.state()['refused'] == results.count(False)
+    # Whether or not the thread has taken t0 (and t1) to write, they still wait for the disk.
+    assert results == [True, True, False, False, False] and writer.state()['refused'] == 3
     writer.close(0.1, str(tmp_path / 'fallback.jsonl'))
     threading.Thread(target=lambda: open(path, 'rb').read(), daemon=True).start()
+
+
+def test_retries_do_not_let_more_than_max_queued_records_wait(tmp_path, caplog):
+    path = str(tmp_path / 'ledger.jsonl')
+    os.mkdir(path)  # every write fails: the thread retries every 0.05 s
+    writer = LedgerWriter(path, max_queued=2, retry_s=0.05)
+    assert writer.append({'task_id': 'a'}) and writer.append({'task_id': 'b'})
+
+    def failed_writes():
+        return sum(1 for record in caplog.records if 'cannot write' in record.getMessage())
+    for attempts in (1, 2, 3):  # a record refused after each failed try: the queue never refills
+        wait_until(lambda: failed_writes() >= attempts)
+        assert not writer.append({'task_id': 'late%d' % attempts})
+    assert writer.state()['pending'] == 2 and writer.state()['refused'] == 3
+    os.rmdir(path)
+    wait_until(lambda: writer.state()['written'] == 2)
+    assert writer.append({'task_id': 'c'})
+    writer.close(1.0, str(tmp_path / 'fallback.jsonl'))
+    assert [r['task_id'] for r in read_ledger(path)] == ['a', 'b', 'c']
 
 
 def test_the_fallback_failing_too_logs_every_record(tmp_path, caplog):
