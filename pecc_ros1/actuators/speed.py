@@ -333,9 +333,11 @@ class SpeedActuator(object):
                 self.originals = dict(found)
             # After every (re)connection the target is applied again: a restarted server forgot it.
             self._synced = not self._pending_locked()
-            recovered, self.error = self.error, None
-            if self._synced:  # with a write pending, DWA has answered once it took the write (_apply)
-                self._failing_since_s = None
+            # With a write pending, DWA has answered once it took the write (_apply): until then the
+            # error stands, so state() and failing do not report a cap that is not applied as fine.
+            recovered = self._synced and self.error is not None
+            if self._synced:
+                self.error, self._failing_since_s = None, None
         if first:
             LOG.info('DWA server %s found: %s (restored at shutdown)', self.server_name, self._format(found))
         elif recovered:
@@ -420,7 +422,7 @@ class SpeedActuator(object):
                 return False
         with self._cv:
             self._writing = False
-            self._failing_since_s = None
+            recovered, self.error, self._failing_since_s = self.error, None, None
             self._server.update(result)
             if changes:
                 self.writes += 1
@@ -432,6 +434,8 @@ class SpeedActuator(object):
             if self._generation == generation:
                 self._synced = True
             self._cv.notify_all()
+        if recovered:
+            LOG.info('DWA server %s answering again (%s before)', self.server_name, recovered)
         if changes:
             self._report_write(kind, cap_mps, changes, result, limited)
         return True
