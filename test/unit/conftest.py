@@ -9,9 +9,10 @@ from hypothesis import settings
 
 # CI replays the same examples every run (a red CI must be reproducible); on a developer's machine
 # hypothesis explores new ones each time, which is how it finds bugs.
-settings.register_profile('ci', derandomize=True, print_blob=True)
-if os.environ.get('CI'):
-    settings.load_profile('ci')
+# No deadline in either: a loaded CI machine makes a single example slow, which is not a bug.
+settings.register_profile('ci', derandomize=True, print_blob=True, deadline=None)
+settings.register_profile('dev', deadline=None)
+settings.load_profile('ci' if os.environ.get('CI') else 'dev')
 
 # test/ holds the profile the rostests use too (one definition of it).
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -157,19 +157,21 @@ def test_a_failing_nvpmodel_disables_frequency_control(tmp_path, cpu_root):
 
 
 def test_the_worker_acts_on_the_latest_request_only():
-    gate = threading.Event()
+    gate, started = threading.Event(), threading.Event()
     handled = []
 
     def handler(request):
+        started.set()
         gate.wait(2.0)
         handled.append(request)
     worker = LatestRequestWorker('test', handler)
     worker.post(1)
+    assert started.wait(2.0)  # the worker holds 1: 2, 3 and 4 come while it is busy
     for request in (2, 3, 4):
         worker.post(request)
     gate.set()
     assert worker.wait_idle(2.0)
-    assert handled in ([1, 4], [4])
+    assert handled == [1, 4]
     assert worker.stop(1.0)
     worker.post(5)
     assert handled[-1] == 4

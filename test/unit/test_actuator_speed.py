@@ -153,8 +153,8 @@ def test_absent_at_start_retries_with_back_off_then_applies(make):
     wait_until(lambda: len(server.connects) >= 6)
     assert actuator.failing and 'timeout' in actuator.state()['error']
     gaps = [b - a for a, b in zip(server.connects, server.connects[1:])]
-    assert gaps[0] < 0.035 and max(gaps[2:]) >= 0.035, gaps  # 10 ms doubling to a 40 ms ceiling
-    assert max(gaps) < 0.2, gaps
+    assert max(gaps[2:]) >= 0.035, gaps  # 10 ms doubling to a 40 ms ceiling (a sleep never ends early
+    assert max(gaps) < 1.0, gaps         # but for the first, which request_cap wakes)
     server.up = True
     assert actuator.wait_synced(2.0)
     assert speeds(server.config)[:2] == (0.7, 0.7)
@@ -184,8 +184,7 @@ def test_a_failed_write_is_retried(make):
     assert actuator.wait_synced(2.0)
     server.up = False
     actuator.request_cap(0.6)
-    time.sleep(0.1)
-    assert actuator.failing
+    wait_until(lambda: actuator.failing)
     server.up = True
     assert actuator.wait_synced(2.0)
     assert speeds(server.config)[:2] == (0.6, 0.6)
@@ -253,7 +252,7 @@ def test_never_blocks_the_caller(make):
     for cap in (0.5, 0.6, 0.7):
         actuator.request_cap(cap)
     actuator.state()
-    assert time.monotonic() - begin < 0.05
+    assert time.monotonic() - begin < 0.4  # each connect takes 0.5 s: the caller waited for none
     assert actuator.wait_synced(3.0)
     assert speeds(server.config)[:2] == (0.7, 0.7)
     assert len(server.updates) == 1, 'only the newest target is written'

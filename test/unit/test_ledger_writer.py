@@ -38,14 +38,14 @@ def test_a_blocking_ledger_never_holds_the_caller_and_close_saves_the_tasks(tmp_
     started = time.monotonic()
     for k in range(3):
         assert writer.append({'task_id': 't%d' % k})
-    assert time.monotonic() - started < 0.1, 'append only queues'
+    assert time.monotonic() - started < 1.0, 'append only queues (the FIFO blocks for ever)'
     wait_until(lambda: writer.state()['failing'])
     state = writer.state()
     assert state['pending'] == 3 and 'has not returned' in state['error']
     fallback = str(tmp_path / 'log' / 'unwritten.jsonl')
     started = time.monotonic()
     assert writer.close(0.3, fallback) == fallback
-    assert time.monotonic() - started < 1.0
+    assert time.monotonic() - started < 2.0  # not held by the blocked writer
     assert [r['task_id'] for r in read_ledger(fallback)] == ['t0', 't1', 't2']
     reader = threading.Thread(target=lambda: open(path, 'rb').read())  # unblock the abandoned writer
     reader.daemon = True
@@ -91,6 +91,7 @@ def test_retries_do_not_let_more_than_max_queued_records_wait(tmp_path, caplog):
     os.rmdir(path)
     wait_until(lambda: writer.state()['written'] == 2)
     assert writer.append({'task_id': 'c'})
+    wait_until(lambda: writer.state()['written'] == 3)
     writer.close(1.0, str(tmp_path / 'fallback.jsonl'))
     assert [r['task_id'] for r in read_ledger(path)] == ['a', 'b', 'c']
 

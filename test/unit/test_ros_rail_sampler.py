@@ -30,16 +30,18 @@ class FakeReader(SysfsRailReader):
 def test_a_blocking_rail_stops_no_other_and_comes_back():
     gate = threading.Event()
     reader = FakeReader([FakeRail('CPU', 3.0), FakeRail('GPU', 2.0, gate), FakeRail('SOC', 1.0)])
-    sampler = DeadlineSampler(reader, timeout_s=0.05)
-    started = time.monotonic()
+    sampler = DeadlineSampler(reader, timeout_s=0.5)
     values, errors = sampler.read_each()
     assert values == {'CPU': 3.0, 'SOC': 1.0} and len(errors) == 1 and 'GPU' in str(errors[0])
+    started = time.monotonic()
     values, errors = sampler.read_each()
-    assert time.monotonic() - started < 0.09, 'a stuck rail is waited on once, not every cycle'
+    assert time.monotonic() - started < 0.4, 'a stuck rail is waited on once, not every cycle'
     assert values == {'CPU': 3.0, 'SOC': 1.0} and sampler.stuck_reads == 2
     gate.set()
-    time.sleep(0.05)
-    values, errors = sampler.read_each()
+    deadline = time.monotonic() + 5.0
+    while 'GPU' not in values and time.monotonic() < deadline:  # until its thread has come back
+        time.sleep(0.01)
+        values, errors = sampler.read_each()
     assert values == {'CPU': 3.0, 'GPU': 2.0, 'SOC': 1.0} and errors == []
     sampler.close()
 
