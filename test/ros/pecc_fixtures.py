@@ -522,6 +522,15 @@ def dump(obj):
     return json.dumps(obj, indent=1, sort_keys=True, default=str)
 
 
+def start_world(**overrides):
+    """(tmp_dir, observer, DWA stand-in, pecc_node with node_params(tmp_dir, **overrides)): how a fault
+    test's world begins; close_world ends it."""
+    tmp_dir = tempfile.mkdtemp(prefix='pecc_rostest_')
+    observer = Observer()
+    standin = start_dwa_standin()
+    return tmp_dir, observer, standin, start_pecc_node(node_params(tmp_dir, **overrides))
+
+
 def close_world(parts, processes, observer, tmp_dir):
     """Ends a test's world: the fake robot parts first (no samples or goals into a stopping node), then the
     processes in the order given (pecc_node before the DWA stand-in, so it can restore what it found), the

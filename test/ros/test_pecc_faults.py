@@ -96,11 +96,8 @@ class TestSensorFaults(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
         cls.profile = fx.profile()
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', stale_after_s=0.5))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(pose_source='feedback', stale_after_s=0.5)
         cls.rails = fx.RailPublisher()
         cls.pose = fx.PosePublisher(use_tf=False, enabled=False)  # test_1 starts without a pose
         cls.move_base = fx.FakeMoveBase()

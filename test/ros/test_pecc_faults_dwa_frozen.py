@@ -8,7 +8,6 @@ coming). SIGCONT: the limit is applied, the error clears; SIGINT then ends the n
 """
 import math
 import signal
-import tempfile
 import time
 import unittest
 
@@ -22,11 +21,8 @@ import pecc_fixtures as fx
 class TestDwaFrozen(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', mode='fixed', fixed_f_hz=0.0,
-                                                     fixed_s_max_mps=1.0, speed_timeout_s=1.0))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(
+            pose_source='feedback', mode='fixed', fixed_f_hz=0.0, fixed_s_max_mps=1.0, speed_timeout_s=1.0)
         cls.limit_pub = rospy.Publisher('/latency_monitor/speed_cap_mps', Float64, queue_size=1, latch=True)
         cls.parts = [fx.RailPublisher(), fx.PosePublisher(), fx.FakeMoveBase()]
 

@@ -2,7 +2,6 @@
 """rostest: move_base gone mid-task closes the task as lost, with a warning, and restore_at_task_end
 puts DWA back. Its status silent past ~move_base_timeout_s (here 3 s), or its status publisher gone
 from the graph (seen at once)."""
-import tempfile
 import time
 import unittest
 
@@ -17,12 +16,9 @@ ERROR_LEVEL_WARN = 4  # rosgraph_msgs/Log.WARN
 class TestMoveBaseGone(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', mode='fixed', fixed_f_hz=0.0,
-                                                     fixed_s_max_mps=1.0, restore_at_task_end=True,
-                                                     move_base_timeout_s=3.0))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(
+            pose_source='feedback', mode='fixed', fixed_f_hz=0.0, fixed_s_max_mps=1.0, restore_at_task_end=True,
+            move_base_timeout_s=3.0)
         cls.parts = [fx.RailPublisher(), fx.PosePublisher(), fx.FakeMoveBase()]
         cls.found = fx.wait_for(lambda: fx.dwa_values(cls.observer)[0] is not None and fx.dwa_values(cls.observer),
                                 10.0, 'DWA values')

@@ -8,7 +8,6 @@ pose appended: n+1 poses, same stamp) counts once in the ledger's plans and is r
 """
 import copy
 import math
-import tempfile
 import time
 import unittest
 
@@ -34,10 +33,7 @@ def with_goal_appended(plan):
 class TestStalePlans(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', mode='pecc0'))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(pose_source='feedback', mode='pecc0')
         cls.rails = fx.RailPublisher()
         cls.pose = fx.PosePublisher()
         cls.move_base = fx.FakeMoveBase()

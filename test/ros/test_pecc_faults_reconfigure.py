@@ -27,11 +27,8 @@ NAMES = ('rd_des', 'omega', 'delta', 'budget', 'fixed_f_hz', 'stale_after_s')
 class TestNonFiniteTunables(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', mode='pecc_delta', delta=1.0,
-                                                     rd_des=0.5, budget=3000.0))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(
+            pose_source='feedback', mode='pecc_delta', delta=1.0, rd_des=0.5, budget=3000.0)
         cls.rails = fx.RailPublisher()
         cls.pose = fx.PosePublisher()
         cls.move_base = fx.FakeMoveBase()

@@ -5,7 +5,6 @@ A sample stamped 5 s in the past is out of order (not a clock reset: the ROS clo
 one stamped 100 s ahead of the clock is dropped as ahead. The task's ledger energy stays the rails' true
 power x its duration, and /diagnostics and the ledger carry the counters (clock resets 0).
 """
-import tempfile
 import time
 import unittest
 
@@ -19,11 +18,8 @@ import pecc_fixtures as fx
 class TestBadStamps(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix='pecc_rostest_')
-        cls.observer = fx.Observer()
-        cls.standin = fx.start_dwa_standin()
-        cls.node = fx.start_pecc_node(fx.node_params(cls.tmp, pose_source='feedback', mode='fixed', fixed_f_hz=0.0,
-                                                     fixed_s_max_mps=1.0))
+        cls.tmp, cls.observer, cls.standin, cls.node = fx.start_world(
+            pose_source='feedback', mode='fixed', fixed_f_hz=0.0, fixed_s_max_mps=1.0)
         cls.rails = fx.RailPublisher()
         cls.pose = fx.PosePublisher()
         cls.move_base = fx.FakeMoveBase()
