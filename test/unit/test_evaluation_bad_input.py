@@ -129,6 +129,24 @@ def test_ctrl_c_in_process_writes_what_finished_marked_partial(tmp_path, capsys,
     assert 'marked partial' in capsys.readouterr().err
 
 
+def interrupt_once_blocked(process, marker, out, timeout_s):
+    """Ctrl-C to a pecc_evaluate process (its whole process group, as a terminal sends it) once a run
+    has blocked at marker; checks the exit, the one-line message and the partial mark, returns the
+    summary it wrote."""
+    deadline = time.time() + timeout_s
+    while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    assert os.path.exists(marker), process.communicate()
+    os.killpg(process.pid, signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=timeout_s)
+    assert process.returncode == 130, stderr
+    assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
+    assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
+    summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
+    assert summary['partial'] is True
+    return summary
+
+
 def test_ctrl_c_stops_the_worker_processes_and_writes_what_finished(tmp_path, profile_csv):
     out, marker = str(tmp_path / 'out'), str(tmp_path / 'blocked')
     code = ('import sys; sys.path[:0] = [%r, %r]\n'
@@ -138,17 +156,7 @@ def test_ctrl_c_stops_the_worker_processes_and_writes_what_finished(tmp_path, pr
     process = subprocess.Popen([sys.executable, '-c', code, '--out', out, '--profile', profile_csv, '--jobs', '2']
                                + GRID, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True,
                                start_new_session=True)
-    deadline = time.time() + 60.0
-    while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
-        time.sleep(0.02)
-    assert os.path.exists(marker), process.communicate()
-    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the whole foreground group
-    stdout, stderr = process.communicate(timeout=60)
-    assert process.returncode == 130, stderr
-    assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
-    assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
-    summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
-    assert summary['partial'] is True
+    summary = interrupt_once_blocked(process, marker, out, 60.0)
     # Seeds 0 and 1 finished before seed 2 blocked; whether their results had reached the parent when
     # the signal came is the pool's timing: what is written is what had arrived, never more.
     assert summary['controllers'].get('EE', {}).get('runs', 0) in (0, 3, 6)

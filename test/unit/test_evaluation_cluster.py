@@ -2,9 +2,7 @@
 there writes what finished, marked partial."""
 import collections
 import io
-import json
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -16,7 +14,7 @@ from pecc_ros1.evaluation.cluster import ClusterError, DaskExecutor, parse_sched
 from pecc_ros1.evaluation.worlds import World
 from pecc_ros1.profile import Profile
 
-from test_evaluation_bad_input import GRID, ROOT, UNIT
+from test_evaluation_bad_input import GRID, ROOT, UNIT, interrupt_once_blocked
 from test_evaluation_fakes import FakeBackend, fake_profile
 
 pytest.importorskip('distributed')
@@ -115,17 +113,7 @@ def test_ctrl_c_on_a_cluster_writes_what_finished_marked_partial(tmp_path):
     process = subprocess.Popen([sys.executable, '-c', code, '--out', out, '--profile', profile_csv,
                                 '--scheduler', 'local:1'] + GRID, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                universal_newlines=True, start_new_session=True, env=environment)
-    deadline = time.time() + 90.0
-    while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
-        time.sleep(0.02)
-    assert os.path.exists(marker), process.communicate()
-    os.killpg(process.pid, signal.SIGINT)  # as Ctrl-C does: the whole foreground group, workers included
-    stdout, stderr = process.communicate(timeout=90)
-    assert process.returncode == 130, stderr
-    assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
-    assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
-    summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
-    assert summary['partial'] is True
+    summary = interrupt_once_blocked(process, marker, out, 90.0)  # the LocalCluster's workers get it too
     # What had come back when the signal came (seeds 0 and 1 may or may not have), never seed 2's.
     assert summary['controllers'].get('EE', {}).get('runs', 0) in (0, 3, 6)
     assert 'Partial: the grid was interrupted' in io.open(os.path.join(out, report.REPORT_MD), encoding='utf-8').read()
