@@ -400,6 +400,15 @@ def test_a_frozen_server_is_abandoned_after_the_timeout_and_retried(make):
     assert state['abandoned_calls'] >= 1 and 'not answered within 0.2 s' in state['error']
     assert state['confirmed_cap_mps'] == 0.55, 'DWA still holds what it had: that is what is confirmed'
     assert actuator.requested_cap_mps == 0.3
+    # Two more cycles of reconnect-and-abandon: at no moment of them does it look fine (a reconnection
+    # is not the cap taken).
+    target_calls = state['abandoned_calls'] + 2
+    deadline = time.monotonic() + 5.0
+    while actuator.state()['abandoned_calls'] < target_calls and time.monotonic() < deadline:
+        now = actuator.state()
+        assert actuator.failing and now['error'] and 'not answered' in now['error'], now
+        time.sleep(0.002)
+    assert actuator.state()['abandoned_calls'] >= target_calls
     wait_until(lambda: actuator.state()['unanswered_s'] > 0.3)
     server.thawed.set()  # the server answers again: the cap is applied on a new link
     assert actuator.wait_synced(3.0)
