@@ -303,10 +303,20 @@ def tuning_record(path=None):
 def tuning_markdown(spec, record=None):
     # type: (GridSpec, Optional[Dict]) -> List[str]
     """PECC-cal's tuning: method, search space, chosen values, the seeds tuned on and this grid's seeds
-    (flagged when they overlap: figures on tuning seeds are not a test)."""
-    record = tuning_record() if record is None else record
-    if not record:
-        return []
+    (flagged when they overlap: figures on tuning seeds are not a test). A record that cannot be read
+    gives a line saying why instead: it must not cost the report of a grid that has run."""
+    try:
+        record = tuning_record() if record is None else record
+        if not record:
+            return []
+        return _tuning_lines(spec, record)
+    except Exception as error:  # noqa: BLE001 - any fault of the file; the report is written without it
+        return ['## PECC-cal tuning', '', '%s cannot be read (%s: %s); the tuning is not shown.' % (
+            TUNING_RELATIVE, type(error).__name__, error)]
+
+
+def _tuning_lines(spec, record):
+    # type: (GridSpec, Dict) -> List[str]
     tuned = [int(seed) for seed in record['tuning_grid']['seeds']]
     overlap = sorted(set(tuned) & set(spec.seed_list))
     lines = ['## PECC-cal tuning', '',

@@ -167,6 +167,27 @@ def test_the_tuning_section_names_the_seeds_and_flags_an_overlap():
     assert worlds.tuning_markdown(grid.GridSpec(seeds=5), {}) == []
 
 
+@pytest.mark.parametrize('record', [
+    {'method': 'grid search', 'tuning_grid': {'seeds': '100-135', 'setups': 'PT'}, 'search_space': {}, 'chosen': {}},
+    {'method': 'grid search', 'tuning_grid': {'seeds': [100], 'setups': 'PT'}, 'search_space': {'TAIL_Z': [1]},
+     'chosen': {}},
+    ['not', 'a', 'mapping'],
+])
+def test_a_tuning_record_that_cannot_be_read_is_named_not_raised(record):
+    lines = worlds.tuning_markdown(grid.GridSpec(seeds=5), record)
+    assert lines[0] == '## PECC-cal tuning'
+    assert 'config/pecc_cal_tuning.yaml cannot be read' in lines[-1]
+
+
+def test_a_tuning_file_that_is_not_yaml_is_named_not_raised(monkeypatch, tmp_path):
+    bad = tmp_path / 'tuning.yaml'
+    bad.write_text('method: [unclosed\n')
+    read = worlds.tuning_record
+    monkeypatch.setattr(worlds, 'tuning_record', lambda: read(str(bad)))
+    lines = worlds.tuning_markdown(grid.GridSpec(seeds=5))
+    assert 'cannot be read' in lines[-1]
+
+
 def test_the_shipped_tuning_record_lists_every_tuned_constant():
     from pecc_ros1.policy import CalibratedPolicy
     record = worlds.tuning_record()
