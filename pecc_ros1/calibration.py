@@ -203,8 +203,10 @@ class RouteEnergyModel(object):
 
 
 # Replans that lengthen the path (obstacles the map did not have): what to expect before any is seen.
-PRIOR_DETOURS = 0.5          # this many detours ...
-PRIOR_DETOUR_SPAN_M = 30.0   # ... per this many metres driven
+# The rate is 1 per 60 m, held with the weight of 240 m driven: a route's detours come from the few
+# obstacles on it, so one met early says little about the rest of the task (class doc).
+PRIOR_DETOURS = 4.0          # this many detours ...
+PRIOR_DETOUR_SPAN_M = 240.0  # ... per this many metres driven
 PRIOR_DETOUR_M = 6.0         # extra metres per detour, counted as one detour seen
 DETOUR_MIN_M = 1.0           # a replan this much longer is a detour; shorter growth is counted as such
 
@@ -223,6 +225,10 @@ class PlanGrowth(object):
         tail reserve metres   = z x D x sqrt(lambda x d_r)        (about z standard deviations)
 
     Only growth counts: a shorter replan does not make later obstacles less likely.
+
+    The prior's weight (PRIOR_DETOUR_SPAN_M) matters as much as its rate: with a weak prior one detour
+    met in the first metres multiplies lambda, and with it the reserve, for the whole task; the robot
+    then drives the cheapest pair long after the route has shown no more detours.
     """
 
     def __init__(self, prior_detours=PRIOR_DETOURS, prior_span_m=PRIOR_DETOUR_SPAN_M, prior_detour_m=PRIOR_DETOUR_M,

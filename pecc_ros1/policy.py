@@ -225,7 +225,7 @@ class CalibratedPolicy(PeccDeltaPolicy):
     """
 
     name = 'pecc_cal'
-    TAIL_Z = 0.75            # reserve for this many standard deviations more detours than expected
+    TAIL_Z = 0.8             # reserve for this many standard deviations more detours than expected
     REPLAN_TRIGGER_M = 1.0   # a path this much longer than at the last decision: decide now
     # The priors of the learnt models (calibration.py): what is assumed before the route has shown it.
     PRIOR_DETOURS = calibration.PRIOR_DETOURS

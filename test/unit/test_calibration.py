@@ -156,6 +156,17 @@ def test_plan_growth_prior_then_detours():
     assert growth.tail_reserve_m(0.0, 2.0) == 0.0
 
 
+def test_plan_growth_one_early_detour_barely_moves_the_default_prior():
+    # The default prior carries the weight of many metres: a detour met in the first metres must not
+    # multiply the detours expected on the rest of the route (it held PECC-cal at its cheapest pair).
+    growth = PlanGrowth()
+    growth.observe(0.0, 71.0)
+    prior_rate = growth.detour_rate_per_m()
+    growth.observe(2.7, 78.3)     # +10 m: a detour 2.7 m into the task
+    assert growth.detours == 1
+    assert prior_rate < growth.detour_rate_per_m() < 1.5 * prior_rate
+
+
 def test_plan_growth_ignores_unknown_distances():
     growth = PlanGrowth()
     growth.observe(0.0, None)
