@@ -4,6 +4,10 @@
 Mid-task (a third of the budget spent), a screenshot of the display (ImageMagick's import) must show
 the markers' green (the plan the budget covers) and red (past where it would run out) as RViz renders
 them. Skipped, with the reason, without a display (run under xvfb-run), RViz or ImageMagick.
+
+Every wait is for what the screen shows: RViz can take longer to come up on a loaded machine than the
+robot takes to spend a third of its budget, so the test first waits for RViz's 3D view on screen, then
+takes screenshots until the colours are drawn (or the task ends), never sleeping a fixed time.
 """
 import functools
 import os
@@ -23,7 +27,6 @@ import waiting
 wait_for = functools.partial(waiting.wait_for, period_s=0.1)
 MIN_PIXELS = 40           # the strip is ~2 px wide on screen: a few metres of it
 BACKGROUND_RGB = (40, 40, 40)  # rviz/pecc.rviz's background: where it is, is the 3D view
-RENDER_WAIT_S = 3.0       # wall seconds for RViz to draw the latest markers
 
 
 def missing():
@@ -75,20 +78,36 @@ class RvizMarkersTest(unittest.TestCase):
         with self.lock:
             self.markers += 1
 
-    def test_the_marker_colours_are_on_screen_mid_task(self):
-        wait_for(lambda: self.status is not None and self.status.task_active and self.status.mode == 'pecc_cal'
-                 and self.status.energy_consumed_j > self.status.budget_j / 3.0 and self.markers > 3,
-                 180.0, 'a third of the budget spent, with markers')
-        rviz_seen = self.markers
-        wait_for(lambda: self.markers > rviz_seen + 2, 30.0, 'more markers')
-        threading.Event().wait(RENDER_WAIT_S)
+    def _screenshot(self):
+        """The display as an RGB array, and where it was saved."""
+        from PIL import Image
         path = rospy.get_param('~screenshot')
         os.makedirs(os.path.dirname(path), exist_ok=True)
         subprocess.check_call(['import', '-window', 'root', path], timeout=60)
-        from PIL import Image
-        image = np.asarray(Image.open(path).convert('RGB'))
-        green, red = colour_pixels(image)
+        return np.asarray(Image.open(path).convert('RGB')), path
+
+    def _task_active(self):
+        with self.lock:
+            return self.status is not None and self.status.task_active
+
+    def test_the_marker_colours_are_on_screen_mid_task(self):
+        wait_for(lambda: render_area(self._screenshot()[0]).size > 0, 120.0, "RViz's 3D view on screen",
+                 period_s=1.0)
+        wait_for(lambda: self.status is not None and self.status.task_active and self.status.mode == 'pecc_cal'
+                 and self.status.energy_consumed_j > self.status.budget_j / 3.0 and self.markers > 3,
+                 180.0, 'a third of the budget spent, with markers')
+        seen = []
+
+        def colours_drawn():
+            image, path = self._screenshot()
+            seen[:] = [colour_pixels(image), path, self._task_active()]
+            (green, red), _, active = seen
+            return not active or (green > MIN_PIXELS and red > MIN_PIXELS)
+
+        wait_for(colours_drawn, 30.0, 'the markers drawn by RViz', period_s=0.5)
+        (green, red), path, active = seen
         rospy.loginfo('screenshot %s: %d green, %d red pixels', path, green, red)
+        self.assertTrue(active, 'the task ended before RViz drew the markers (%s)' % path)
         self.assertGreater(green, MIN_PIXELS, 'green of the markers on screen (%s)' % path)
         self.assertGreater(red, MIN_PIXELS, 'red of the markers on screen (%s)' % path)
 
