@@ -18,7 +18,6 @@ import collections
 import csv
 import io
 import itertools
-import math
 import os
 import pickle
 import sys
@@ -72,7 +71,7 @@ def evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets):
     results = executor.map(_cal_unit, [(setting, unit) for unit in units])
     runs = dict(((route, rd, level, seed, mode), run) for (_w, route, rd, level, _b, seed, mode), run in results)
     rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, runs) if row['mode'] == 'pecc_cal']
-    result = figures(rows, oracle_runs)
+    result = figures(rows)
     result.rows = rows
     return result
 
@@ -82,45 +81,29 @@ class Figures(collections.OrderedDict):
     rows = ()
 
 
-def figures(rows, oracle_runs):
-    """The targets' figures of PECC-cal's rows (module doc)."""
+def figures(rows):
+    """The targets' figures of PECC-cal's rows (module doc): metrics.controller_summary, plus the runs
+    above EBU 1.05 and the grid's EBU ceiling split by the runs where the fastest pair fits."""
     feasible = [row for row in rows if row['feasible']]
-    fastest_fits = []
-    for row in feasible:
-        candidates = [run for run in oracle_runs[(row['route'], row['rd_des_m'], row['seed'])] if run.succeeded]
-        fastest = min(candidates, key=lambda run: (run.duration_s, run.energy_j))
-        if fastest.energy_j <= row['budget_j']:
-            fastest_fits.append((row, fastest))
-    started_fastest = [row for row, pair in fastest_fits
-                       if (row['first_f_hz'], row['first_s_max_mps']) == (pair.f_hz, pair.s_max_mps)]
-    ebus = [row['ebu'] for row in feasible]
-    # metrics.ebu_ceiling, with this module's own test of the fastest pair (the rows may lack it)
-    ceiling = [pair.energy_j / row['budget_j'] for row, pair in fastest_fits]
-    ceiling += [1.0] * (len(feasible) - len(fastest_fits))
-    fits_ids = set(id(row) for row, _ in fastest_fits)
-    return Figures([
-        ('feasible_runs', len(feasible)),
-        ('mean_ebu_feasible', metrics.mean(ebus)),
-        ('overrun_rate_feasible', metrics.mean(1.0 if row['overrun'] else 0.0 for row in feasible)),
-        ('max_ebu_feasible', max(ebus) if ebus else math.nan),
-        ('runs_above_1_05', sum(1 for value in ebus if value > 1.05)),
-        ('mean_time_ratio_oracle', metrics.mean(row['oracle_time_ratio'] for row in feasible)),
-        ('fastest_fits_runs', len(fastest_fits)),
-        ('started_fastest_rate', len(started_fastest) / float(len(fastest_fits)) if fastest_fits else math.nan),
-        ('time_ratio_fastest', metrics.mean(row['duration_s'] / pair.duration_s for row, pair in fastest_fits)),
-        ('mean_ebu_all', metrics.mean(row['ebu'] for row in rows)),
-        ('ebu_ceiling', metrics.mean(ceiling)),
-        ('fastest_pair_ebu_where_it_fits', metrics.mean(ceiling[:len(fastest_fits)])),
-        ('mean_ebu_where_fastest_fits', metrics.mean(row['ebu'] for row, _ in fastest_fits)),
-        ('mean_ebu_elsewhere', metrics.mean(row['ebu'] for row in feasible if id(row) not in fits_ids)),
-        ('oracle_ebu_elsewhere', metrics.mean(row['oracle_energy_j'] / row['budget_j'] for row in feasible
-                                              if id(row) not in fits_ids)),
+    fits = [row for row in feasible if row['fastest_fits']]
+    others = [row for row in feasible if not row['fastest_fits']]
+    result = Figures(metrics.controller_summary(rows))
+    result.update([
+        ('runs_above_1_05', sum(1 for row in feasible if row['ebu'] > metrics.TARGET_MAX_EBU)),
+        ('ebu_ceiling', metrics.ebu_ceiling(feasible)),
+        # where the fastest pair fits, the oracle's pair is that pair
+        ('fastest_pair_ebu_where_it_fits', metrics.mean(row['oracle_energy_j'] / row['budget_j'] for row in fits)),
+        ('mean_ebu_where_fastest_fits', metrics.mean(row['ebu'] for row in fits)),
+        ('mean_ebu_elsewhere', metrics.mean(row['ebu'] for row in others)),
+        ('oracle_ebu_elsewhere', metrics.mean(row['oracle_energy_j'] / row['budget_j'] for row in others)),
     ])
+    return result
 
 
 def meets(result):
     return (result['overrun_rate_feasible'] <= metrics.TARGET_OVERRUN_RATE and result['runs_above_1_05'] == 0,
-            result['mean_ebu_feasible'] >= 0.98 and result['mean_time_ratio_oracle'] <= 1.0)
+            result['mean_ebu_feasible'] >= metrics.TARGET_MEAN_EBU
+            and result['mean_time_ratio_oracle'] <= metrics.TARGET_ORACLE_TIME_RATIO)
 
 
 def parse_search(texts):
@@ -197,7 +180,7 @@ def _line(result):
     return ('EBU %.4f  overrun %.2f %%  max %.3f  >1.05: %d  t/oracle %.4f  start-fastest %.2f (%d)  t/fastest %.4f'
             % (result['mean_ebu_feasible'], 100 * result['overrun_rate_feasible'], result['max_ebu_feasible'],
                result['runs_above_1_05'], result['mean_time_ratio_oracle'], result['started_fastest_rate'],
-               result['fastest_fits_runs'], result['time_ratio_fastest']))
+               result['fastest_fits_runs'], result['mean_time_ratio_fastest']))
 
 
 def _write_csv(path, table):
