@@ -2,7 +2,8 @@
 """Grid search over PECC-cal's tunable constants on named seeds: each setting's figures against the targets.
 
     .venv/bin/python bench/tune_pecc_cal.py --seeds 8 --seed-offset 100 --jobs 2 \
-        --search TAIL_Z=0.25,0.75 --search PRIOR_DETOURS=0.25,0.5 [--cache /tmp/tune.pickle] [--csv out.csv]
+        --search TAIL_Z=0.25,0.75 --search PRIOR_DETOURS=0.25,0.5 [--cache /tmp/tune.pickle] [--csv out.csv] \
+        [--worlds config/worlds/profile_off.yaml --world all_plus_20]
 
 EE's runs, the budgets and the oracle's candidate runs do not depend on PECC-cal: they are run once (and
 kept in --cache), then only PECC-cal's runs are repeated for every combination of the --search values
@@ -11,7 +12,8 @@ is feasible: mean EBU, overrun rate (EBU > 1.02), the largest EBU, mean time / o
 where the fastest RD-feasible pair fitted the budget in hindsight, how often PECC-cal started with it
 and its mean time / that pair's; then the grid's EBU ceiling (metrics.ebu_ceiling). Sorted: settings
 that meet the overrun and max-EBU targets first, then by time / oracle, then by EBU. Tune here on
-seeds that the reports do not use.
+seeds that the reports do not use. --worlds FILE --world NAME tunes in one world of a worlds file (as
+pecc_evaluate --worlds: its own EE runs, budgets and oracle, the nominal profile).
 """
 import argparse
 import collections
@@ -24,13 +26,10 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
-from pecc_ros1.evaluation import grid, metrics  # noqa: E402
-from pecc_ros1.evaluation.backend import SimBackend  # noqa: E402
+from pecc_ros1.evaluation import grid, metrics, worlds  # noqa: E402
 from pecc_ros1.evaluation.cli import default_profile_path  # noqa: E402
 from pecc_ros1.policy import CalibratedPolicy  # noqa: E402
 from pecc_ros1.profile import Profile  # noqa: E402
-
-WORLD = 'nominal'
 
 
 def _cal_unit(item):
@@ -41,19 +40,28 @@ def _cal_unit(item):
     return grid._controller_unit(unit)
 
 
-def _setup(spec, executor, cache):
+def _cache_key(spec, world):
+    """What the cached EE and oracle runs depend on: the grid, and the robot when it is not the nominal one."""
+    key = spec.as_dict()
+    if world.overrides:
+        key['world'] = world.describe()
+    return key
+
+
+def _setup(spec, world, executor, cache):
+    key = _cache_key(spec, world)
     if cache and os.path.isfile(cache):
         with open(cache, 'rb') as stream:
             stored = pickle.load(stream)
-        if stored['spec'] == spec.as_dict():
+        if stored['spec'] == key:
             return stored['ee_runs'], stored['oracle_runs']
-    units = [(WORLD, route, rd, seed) for route in spec.routes for rd in spec.rd_des_m for seed in spec.seed_list]
+    units = [(world.name, route, rd, seed) for route in spec.routes for rd in spec.rd_des_m for seed in spec.seed_list]
     results = executor.map(grid._setup_unit, units)
     ee_runs = dict((unit[1:], ee) for unit, ee, _ in results)
     oracle_runs = dict((unit[1:], runs) for unit, _, runs in results)
     if cache:
         with open(cache, 'wb') as stream:
-            pickle.dump({'spec': spec.as_dict(), 'ee_runs': ee_runs, 'oracle_runs': oracle_runs}, stream)
+            pickle.dump({'spec': key, 'ee_runs': ee_runs, 'oracle_runs': oracle_runs}, stream)
     return ee_runs, oracle_runs
 
 
@@ -64,8 +72,8 @@ def _budgets(spec, ee_runs):
     return metrics.budgets_from_ee(energy, spec.budget_factors)
 
 
-def evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets):
-    units = [(WORLD, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
+def evaluate(setting, spec, world_name, executor, ee_runs, oracle_runs, budgets):
+    units = [(world_name, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
              for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels
              for seed in spec.seed_list]
     results = executor.map(_cal_unit, [(setting, unit) for unit in units])
@@ -125,6 +133,8 @@ def main(argv=None):
     parser.add_argument('--seed-offset', type=int, default=100)
     parser.add_argument('--jobs', type=int, default=2)
     parser.add_argument('--search', action='append', default=[], metavar='NAME=v1,v2,...')
+    parser.add_argument('--worlds', help='a worlds YAML (as pecc_evaluate --worlds); with --world')
+    parser.add_argument('--world', default=worlds.NOMINAL, help='the world of that file to tune in')
     parser.add_argument('--cache', help='pickle of EE and the oracle runs for this grid (reused when it matches)')
     parser.add_argument('--csv', help='also write every setting and its figures here')
     parser.add_argument('--rows', help="write the last setting's PECC-cal runs (runs.csv columns) here")
@@ -133,20 +143,21 @@ def main(argv=None):
                          budget_factors=[float(v) for v in args.budget_factors.split(',')], seeds=args.seeds,
                          seed_offset=args.seed_offset, controllers=('pecc_cal',))
     space = parse_search(args.search)
+    world = _world(args.worlds, args.world)
     profile = Profile.from_csv(default_profile_path())
     defaults = dict((name, getattr(CalibratedPolicy, name)) for name in CalibratedPolicy.TUNABLES)
-    print('grid %s; defaults %s' % (spec.as_dict(), defaults))
+    print('grid %s; world %s; defaults %s' % (spec.as_dict(), world.describe(), defaults))
     table = []
-    with grid.LocalExecutor(args.jobs, grid._init_worker, (profile, {WORLD: SimBackend()}, spec)) as executor:
+    with grid.LocalExecutor(args.jobs, grid._init_worker, (profile, {world.name: world.backend()}, spec)) as executor:
         started = time.time()
-        ee_runs, oracle_runs = _setup(spec, executor, args.cache)
+        ee_runs, oracle_runs = _setup(spec, world, executor, args.cache)
         budgets = _budgets(spec, ee_runs)
         print('EE and oracle: %.0f s' % (time.time() - started))
         for values in itertools.product(*space.values()) if space else [()]:
             setting = dict(defaults)
             setting.update(zip(space.keys(), values))
             started = time.time()
-            result = evaluate(setting, spec, executor, ee_runs, oracle_runs, budgets)
+            result = evaluate(setting, spec, world.name, executor, ee_runs, oracle_runs, budgets)
             table.append((setting, result))
             print('%s  %s  (%.0f s)' % (_short(setting, space), _line(result), time.time() - started))
             sys.stdout.flush()
@@ -170,6 +181,19 @@ def main(argv=None):
         from pecc_ros1.evaluation.report import write_runs_csv
         write_runs_csv(table[-1][1].rows, args.rows)
     return 0
+
+
+def _world(path, name):
+    """The world to tune in: name from the worlds file at path (the nominal robot without one)."""
+    try:
+        known = worlds.load_worlds(path) if path else [worlds.World(worlds.NOMINAL)]
+    except worlds.WorldError as error:
+        raise SystemExit('tune_pecc_cal: %s' % error)
+    for world in known:
+        if world.name == name:
+            return world
+    raise SystemExit('tune_pecc_cal: --world %s: not in %s (%s)' % (name, path or 'the defaults',
+                                                                ', '.join(world.name for world in known)))
 
 
 def _short(setting, space):
