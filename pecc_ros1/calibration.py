@@ -41,7 +41,9 @@ RATIO_LIMITS = (0.5, 3.0)
 AVG_SPEED_COLUMN = 'avg_speed_mps'
 LIMITED_TOLERANCE = 0.05   # slower than (1 - this) x cap: the route, not the cap, set the speed
 PRIOR_DISTANCE_M = 5.0     # the profile's time per metre counts as this many metres driven
-PRIOR_TIME_S = 5.0         # the profile's power counts as this many seconds measured
+# The profile's power counts as this many seconds measured. Short: a robot that draws 20 % more than its
+# profile must be believed within a few seconds, or its first decisions spend as if it were the profiled one.
+PRIOR_TIME_S = 0.25
 STARTUP_MAX_M = 3.0        # the start (first latency, speed ramp) is not learnt from, up to this far
 POWER_RATIO_LIMITS = (0.5, 2.0)
 

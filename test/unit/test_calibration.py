@@ -97,6 +97,16 @@ def test_route_model_power_ratio_and_prior_blend():
     assert blended.power_ratio() == pytest.approx((20 * 24.0 + 5 * 20.0) / (20 * 20.0 + 5 * 20.0))
 
 
+def test_route_model_believes_a_dearer_robot_within_seconds_by_default():
+    # A robot that draws 1.2 x its profile: two seconds at its cap must show most of that. With the
+    # old prior of 5 s the ratio was still 1.06 here, and the first decisions spent as if it were 1.
+    profile = flat_profile()
+    index = pair(profile, 2e9, 1.0)
+    model = RouteEnergyModel(profile)
+    drive(model, [(2.0, 1.0, 24.0)], index)
+    assert model.power_ratio() == pytest.approx(1.2, abs=0.03)
+
+
 def test_route_model_skips_the_standing_start():
     profile = flat_profile()
     model = RouteEnergyModel(profile, prior_distance_m=0.0, prior_time_s=0.0)

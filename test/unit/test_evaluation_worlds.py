@@ -189,9 +189,11 @@ def test_a_tuning_file_that_is_not_yaml_is_named_not_raised(monkeypatch, tmp_pat
 
 
 def test_the_shipped_tuning_record_lists_every_tuned_constant():
+    # report.md prints this record as what PECC-cal runs with: every constant, at the code's value.
     from pecc_ros1.policy import CalibratedPolicy
     record = worlds.tuning_record()
     assert record is not None
+    assert set(record['chosen']) == set(record['search_space']) == set(CalibratedPolicy.TUNABLES)
     for name, value in record['chosen'].items():
         assert getattr(CalibratedPolicy, name) == value, name
         assert value in record['search_space'][name]

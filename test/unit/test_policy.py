@@ -99,12 +99,13 @@ def test_pecc_cal_learns_the_measured_power(xavier_profile, monkeypatch):
     monkeypatch.setattr(CalibratedPolicy, 'PERIOD_S', 10.0)
     settings = Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=10.0, cal_hysteresis=0.0)
     policy = make_policy(xavier_profile, settings)
-    first = policy.update(state(0, budget_j=4000.0, remaining_m=100.0))
+    first = policy.update(state(0, budget_j=4800.0, remaining_m=100.0))
     # The robot draws 1.5 x the profile's power at the first pair's cap, on a free route.
-    decisions = cal_ticks(policy, 0.0, 10.0, first.s_max_mps, 1.5 * first.power_w, 4000.0, 0.0, 100.0, 0.0)
+    decisions = cal_ticks(policy, 0.0, 10.0, first.s_max_mps, 1.5 * first.power_w, 4800.0, 0.0, 100.0, 0.0)
     assert len(decisions) == 1 and decisions[0][0] == pytest.approx(10.0)
     second = decisions[0][1]
-    assert 1.3 < policy.ratio < 1.5  # 10 s measured at 1.5, blended with the profile's 1 over 5 s
+    # 10 s measured at 1.5, blended with the profile's 1 over PRIOR_TIME_S (a fraction of a second)
+    assert 1.45 < policy.ratio <= 1.5
     index = second.pair_index
     assert second.j_per_m == pytest.approx(policy.ratio * xavier_profile.pair_power_w[index]
                                            / xavier_profile.pair_s_max_mps[index], rel=1e-6)
