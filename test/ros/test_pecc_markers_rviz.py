@@ -7,7 +7,9 @@ them. Skipped, with the reason, without a display (run under xvfb-run), RViz or 
 
 Every wait is for what the screen shows: RViz can take longer to come up on a loaded machine than the
 robot takes to spend a third of its budget, so the test first waits for RViz's 3D view on screen, then
-takes screenshots until the colours are drawn (or the task ends), never sleeping a fixed time.
+takes screenshots until the colours are drawn (or the task ends), never sleeping a fixed time. RViz
+sometimes dies in its first seconds under Xvfb (pecc_markers_rviz.test respawns it); a screenshot taken
+just before such a death shows the 3D view, which is why the colours are waited for on later ones.
 """
 import functools
 import os
