@@ -22,13 +22,15 @@ RouteEnergyModel - per-pair J/m for the rest of the task (PECC-cal). One ratio c
       (a faster cap gains what it gained while profiling). tau(s) = sum of these / metres driven,
       blended with the profile's own tau over PRIOR_DISTANCE_M so a few metres do not decide alone;
     - power: the profile's power of each pair times k_P = measured energy / the profile's power of the
-      pairs in force x their time (blended with 1 over PRIOR_TIME_S).
+      pairs in force x their time (blended with power_ratio_prior over PRIOR_TIME_S: 1, or the ratio the
+      robot's last task measured, which pecc_node carries from task to task).
 
     J/m of pair (f, s) = k_P x P^e(f, s) x tau(s) x (the profile's time per metre of (f, s) / the best
     one at the same cap: what stop-and-go at a low f costs, kept from the profile).
 
     Time per metre in the profile is 1 / avg_speed_mps when it has that column, else 1 / s_max.
 """
+import math
 from typing import List, Optional
 
 import numpy as np
@@ -46,6 +48,7 @@ PRIOR_DISTANCE_M = 5.0     # the profile's time per metre counts as this many me
 PRIOR_TIME_S = 0.25
 STARTUP_MAX_M = 3.0        # the start (first latency, speed ramp) is not learnt from, up to this far
 POWER_RATIO_LIMITS = (0.5, 2.0)
+CARRY_MIN_TIME_S = 10.0    # a power ratio measured over less is not carried to the next task
 
 
 class PerMetreCalibration(object):
@@ -109,11 +112,12 @@ class RouteEnergyModel(object):
     """Per-pair J/m for the rest of a task from the speeds and energy measured so far (module doc)."""
 
     def __init__(self, profile, limited_tolerance=LIMITED_TOLERANCE, prior_distance_m=PRIOR_DISTANCE_M,
-                 prior_time_s=PRIOR_TIME_S):
+                 prior_time_s=PRIOR_TIME_S, power_ratio_prior=1.0):
         self.profile = profile
         self.limited_tolerance = float(limited_tolerance)
         self.prior_distance_m = float(prior_distance_m)
         self.prior_time_s = float(prior_time_s)
+        self.power_ratio_prior = _clamp_power_ratio(power_ratio_prior)
         columns = profile.s_max_mps.size
         tau = profile_time_per_m(profile).reshape(-1, columns)
         self._best_tau_by_cap = tau.min(axis=0)                       # per cap column [s/m]
@@ -162,14 +166,22 @@ class RouteEnergyModel(object):
     # ------------------------------------------------------------------ estimates
     def power_ratio(self):
         # type: () -> float
-        """k_P: measured energy / the profile's power x time, blended with 1 over prior_time_s."""
+        """k_P: measured energy / the profile's power x time, blended with power_ratio_prior over
+        prior_time_s."""
         seconds = float(sum(self._time_s))
         if seconds <= 0.0 or self.predicted_power_j <= 0.0:
-            return 1.0
+            return self.power_ratio_prior
         mean_power_w = self.predicted_power_j / seconds
         prior_j = self.prior_time_s * mean_power_w
-        ratio = (self.measured_j + prior_j) / (self.predicted_power_j + prior_j)
-        return float(min(POWER_RATIO_LIMITS[1], max(POWER_RATIO_LIMITS[0], ratio)))
+        ratio = (self.measured_j + self.power_ratio_prior * prior_j) / (self.predicted_power_j + prior_j)
+        return _clamp_power_ratio(ratio)
+
+    def measured_power_ratio(self):
+        # type: () -> Optional[float]
+        """k_P from the measurements alone, for the robot's next task; None below CARRY_MIN_TIME_S learnt."""
+        if float(sum(self._time_s)) < CARRY_MIN_TIME_S or self.predicted_power_j <= 0.0:
+            return None
+        return _clamp_power_ratio(self.measured_j / self.predicted_power_j)
 
     def time_per_m_by_cap(self):
         # type: () -> np.ndarray
@@ -202,6 +214,12 @@ class RouteEnergyModel(object):
         """Predicted J/m of every pair (flat pair order) for the rest of the task."""
         tau = self.time_per_m() if time_per_m is None else time_per_m
         return self.power_ratio() * self.profile.pair_power_w * tau
+
+
+def _clamp_power_ratio(ratio):
+    # type: (float) -> float
+    low, high = POWER_RATIO_LIMITS
+    return float(min(high, max(low, float(ratio)))) if math.isfinite(ratio) else 1.0
 
 
 # Replans that lengthen the path (obstacles the map did not have): what to expect before any is seen.

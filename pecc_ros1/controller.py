@@ -15,7 +15,7 @@ import logging
 import math
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
-from pecc_ros1.calibration import PerMetreCalibration
+from pecc_ros1.calibration import PerMetreCalibration, RouteEnergyModel
 from pecc_ros1.decide import Decision
 from pecc_ros1.energy import EnergyMeter
 from pecc_ros1.hardware.rail_sets import is_regeneration_rail
@@ -69,6 +69,8 @@ class TaskController(object):
         self.policy = None  # type: Optional[Policy]
         self.applied = None  # type: Optional[Decision]  # the pair in force on the robot
         self.calibration = PerMetreCalibration()  # for the forecast, whatever the mode
+        # The robot's power / its profile's, as the last PECC-cal task measured it: the next task's start.
+        self.power_ratio_prior = 1.0
         self.pending_budget_j = None  # type: Optional[float]
         self.actuator_error = False
         self.last_pose = None  # type: Optional[Tuple[float, float]]
@@ -143,7 +145,7 @@ class TaskController(object):
             # The plan of this goal may have arrived just before the goal's acceptance was seen.
             self.task.initial_plan_length_m = self.plan.plan_length_m
         self.calibration.start(self.meter.energy_j, self.odometer.travelled_m)
-        self.policy = make_policy(self.profile, self.settings)
+        self.policy = make_policy(self.profile, self.settings, self.power_ratio_prior)
         LOG.info('task %s started: budget %.1f J, mode %s', task_id, budget_j, self.settings.mode)
 
     def end_task(self, now_s, outcome):
@@ -156,6 +158,7 @@ class TaskController(object):
             self.ledger.append(record)
         LOG.info('task %s %s: %.1f J of %.1f J (EBU %.3f) in %.1f s', self.task.task_id, outcome,
                  record['energy_j'], record['budget_j'], record['ebu'], record['duration_s'])
+        self._carry_power_ratio()
         self.task = None
         self.policy = None
         self.plan.clear()
@@ -192,7 +195,17 @@ class TaskController(object):
 
     def _restart_policy(self, now_s):
         if self.task is not None:
-            self.policy = make_policy(self.profile, self.settings)
+            self._carry_power_ratio()
+            self.policy = make_policy(self.profile, self.settings, self.power_ratio_prior)
+
+    def _carry_power_ratio(self):
+        """Keep what PECC-cal measured of this robot's power against its profile for the next policy: the
+        ratio is the robot's (payload, floor, temperature), not the route's, and it is known only after
+        some seconds of each task."""
+        model = getattr(self.policy, 'model', None)
+        measured = model.measured_power_ratio() if isinstance(model, RouteEnergyModel) else None
+        if measured is not None:
+            self.power_ratio_prior = measured
 
     # ------------------------------------------------------------------ control
     def energy_consumed_j(self):

@@ -80,13 +80,14 @@ class TaskEstimate(object):
         return record
 
 
-def route_model(profile, policy=None):
-    # type: (Profile, Optional[object]) -> Tuple[RouteEnergyModel, PlanGrowth, str]
-    """The model of the task in progress when its policy is PECC-cal, else a fresh one (its priors)."""
+def route_model(profile, policy=None, power_ratio_prior=1.0):
+    # type: (Profile, Optional[object], float) -> Tuple[RouteEnergyModel, PlanGrowth, str]
+    """The model of the task in progress when its policy is PECC-cal, else a fresh one (its priors, the
+    power ratio the robot's last task measured)."""
     if isinstance(policy, CalibratedPolicy):
         return policy.model, policy.growth, SOURCE_TASK
     model = RouteEnergyModel(profile, prior_distance_m=CalibratedPolicy.PRIOR_DISTANCE_M,
-                             prior_time_s=CalibratedPolicy.PRIOR_TIME_S)
+                             prior_time_s=CalibratedPolicy.PRIOR_TIME_S, power_ratio_prior=power_ratio_prior)
     growth = PlanGrowth(CalibratedPolicy.PRIOR_DETOURS, CalibratedPolicy.PRIOR_DETOUR_SPAN_M,
                         CalibratedPolicy.PRIOR_DETOUR_M)
     return model, growth, SOURCE_PRIOR
@@ -137,12 +138,13 @@ def _cross(a, b, c):
     return (b[1] - a[1]) * (c[0] - a[0]) - (b[0] - a[0]) * (c[1] - a[1])
 
 
-def estimate_task(profile, settings, plan_length_m, budget_j=None, policy=None):
-    # type: (Profile, Settings, float, Optional[float], Optional[object]) -> TaskEstimate
-    """The estimate of a task over plan_length_m [m] (module doc); policy: the task in progress's."""
+def estimate_task(profile, settings, plan_length_m, budget_j=None, policy=None, power_ratio_prior=1.0):
+    # type: (Profile, Settings, float, Optional[float], Optional[object], float) -> TaskEstimate
+    """The estimate of a task over plan_length_m [m] (module doc); policy: the task in progress's;
+    power_ratio_prior: the robot's power / its profile's as last measured (TaskController's)."""
     if not (math.isfinite(plan_length_m) and plan_length_m >= 0.0):
         raise ValueError('plan length %r m: must be a finite number >= 0' % (plan_length_m,))
-    model, growth, source = route_model(profile, policy)
+    model, growth, source = route_model(profile, policy, power_ratio_prior)
     time_per_m = model.time_per_m()
     j_per_m = model.j_per_m(time_per_m)
     extra_m = float(growth.expected_extra_m(plan_length_m))

@@ -193,7 +193,8 @@ class CalibratedPolicy(PeccDeltaPolicy):
     said. So, at every tick (pecc_node's control tick; only what the node knows is used):
 
     - calibration.RouteEnergyModel learns from the time, the distance driven, the metered energy and
-      the pair in force the time per metre tau_i and the J/m e_i of every pair on this route;
+      the pair in force the time per metre tau_i and the J/m e_i of every pair on this route (its power
+      ratio starts from power_ratio_prior: the one the robot's last task measured, else 1);
     - calibration.PlanGrowth learns how often and by how much replans lengthen the path.
 
     Every min(delta_s, PERIOD_S), and at once when a replan has made the path longer by more than
@@ -243,9 +244,10 @@ class CalibratedPolicy(PeccDeltaPolicy):
                 'PRIOR_DISTANCE_M', 'PRIOR_TIME_S', 'PERIOD_S', 'BUDGET_AIM', 'MODEL_SLACK', 'SLACK_SPAN_M',
                 'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M')
 
-    def __init__(self, profile, settings):
+    def __init__(self, profile, settings, power_ratio_prior=1.0):
         PeccDeltaPolicy.__init__(self, profile, settings)
-        self.model = RouteEnergyModel(profile, prior_distance_m=self.PRIOR_DISTANCE_M, prior_time_s=self.PRIOR_TIME_S)
+        self.model = RouteEnergyModel(profile, prior_distance_m=self.PRIOR_DISTANCE_M, prior_time_s=self.PRIOR_TIME_S,
+                                      power_ratio_prior=power_ratio_prior)
         self.growth = PlanGrowth(self.PRIOR_DETOURS, self.PRIOR_DETOUR_SPAN_M, self.PRIOR_DETOUR_M)
         self._decided_length_m = None  # type: Optional[float]  # travelled + d_r at the last decision
         self._time_per_m = None  # type: Optional[np.ndarray]  # the model's tau_i at the last choice
@@ -362,6 +364,10 @@ POLICIES = {cls.name: cls for cls in (OffPolicy, FixedPolicy, EnergyEfficientPol
                                       PeccDeltaPolicy, CalibratedPolicy)}
 
 
-def make_policy(profile, settings):
-    # type: (Profile, Settings) -> Policy
+def make_policy(profile, settings, power_ratio_prior=1.0):
+    # type: (Profile, Settings, float) -> Policy
+    """The policy of settings.mode; power_ratio_prior: PECC-cal's k_P before it has measured any (the
+    ratio the robot's last task measured, else 1)."""
+    if settings.mode == CalibratedPolicy.name:
+        return CalibratedPolicy(profile, settings, power_ratio_prior)
     return POLICIES[settings.mode](profile, settings)

@@ -102,6 +102,29 @@ class EstimateTest(unittest.TestCase):
         self.assertIn(REFUSAL, str(caught.exception))
         move_base.cancel_all_goals()
 
+    def test_4_after_a_task_the_idle_price_uses_the_power_ratio_it_measured(self):
+        # test_3's task drove 15 s with PECC-cal: pecc_node carries the power ratio it measured (the sim
+        # draws a few tenths of a percent more than the reference profile) into the next prices.
+        key = 'power / profile, carried to the next task'
+        observer = fx.Observer()
+        try:
+            values = wait_for(lambda: observer.diagnostic('Control loop')
+                              and int(observer.diagnostic('Control loop')[2]['tasks finished']) >= 1
+                              and observer.diagnostic('Control loop')[2], 30.0, 'test_3\'s task finished')
+            carried = float(values[key])
+        finally:
+            observer.close()
+        self.assertNotEqual(carried, 1.0, 'a 15 s PECC-cal task measures the robot')
+        self.assertLess(abs(carried - 1.0), 0.05)
+        goal_xy = route_goal_xy(ROUTE)
+        answer = self.ask(goal_xy[0], goal_xy[1], budget_j=3000.0)
+        self.assertTrue(answer.success, answer.message)
+        rd_des_m = rospy.get_param('/pecc/rd_des')
+        settings = Settings(mode='pecc_cal', rd_des_m=rd_des_m)
+        core = estimate_task(self.profile, settings, answer.plan_length_m, 3000.0, power_ratio_prior=carried)
+        self.assertAlmostEqual(answer.ee_energy_j / core.ee.energy_j, 1.0, delta=1e-4)
+        self.assertAlmostEqual(answer.ee_time_s, core.ee.time_s, places=6)
+
 
 if __name__ == '__main__':
     rospy.init_node('test_pecc_estimate')

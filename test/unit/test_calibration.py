@@ -107,6 +107,19 @@ def test_route_model_believes_a_dearer_robot_within_seconds_by_default():
     assert model.power_ratio() == pytest.approx(1.2, abs=0.03)
 
 
+def test_route_model_starts_from_a_carried_ratio_and_hands_on_only_a_measured_one():
+    profile = flat_profile()
+    index = pair(profile, 2e9, 1.0)
+    model = RouteEnergyModel(profile, prior_time_s=5.0, power_ratio_prior=1.3)
+    assert model.power_ratio() == pytest.approx(1.3)          # nothing measured: the carried ratio
+    drive(model, [(5.0, 1.0, 24.0)], index)                   # 5 s at 1.2 x, against 5 s of prior at 1.3
+    assert model.power_ratio() == pytest.approx(1.25)
+    assert model.measured_power_ratio() is None               # under CARRY_MIN_TIME_S: nothing to carry
+    drive(model, [(10.0, 1.0, 24.0)], index, start=(5.0, 5.0, 120.0))
+    assert model.measured_power_ratio() == pytest.approx(1.2)  # the measurements alone
+    assert RouteEnergyModel(profile, power_ratio_prior=float('nan')).power_ratio() == 1.0
+
+
 def test_route_model_skips_the_standing_start():
     profile = flat_profile()
     model = RouteEnergyModel(profile, prior_distance_m=0.0, prior_time_s=0.0)

@@ -113,3 +113,14 @@ def test_as_dict_is_plain_data(xavier_profile):
     record = estimate_task(xavier_profile, SETTINGS, 10.0, budget_j=500.0).as_dict()
     assert record['ee']['energy_j'] > 0 and isinstance(record['pareto'][0], list)
     assert record['budget_j'] == 500.0 and record['source'] == SOURCE_PRIOR
+
+
+def test_the_power_ratio_carried_from_the_last_task_scales_every_energy_not_the_time(xavier_profile):
+    # A robot that drew 1.2 x its profile on its last task: every pair costs 1.2 x, at the same speed.
+    settings = Settings(rd_des_m=0.5)
+    nominal = estimate_task(xavier_profile, settings, 80.0)
+    dearer = estimate_task(xavier_profile, settings, 80.0, power_ratio_prior=1.2)
+    assert dearer.ee.energy_j == pytest.approx(1.2 * nominal.ee.energy_j)
+    assert dearer.least_energy_j == pytest.approx(1.2 * nominal.least_energy_j)
+    assert dearer.fastest.time_s == pytest.approx(nominal.fastest.time_s)
+    assert dearer.source == SOURCE_PRIOR

@@ -97,7 +97,8 @@ class BatterySource(object):
         elif self._checked_task != task.task_id and task.initial_plan_length_m is not None and available_j is not None:
             self._checked_task = task.task_id
             self.least_energy_j = estimate_task(controller.profile, controller.settings,
-                                                task.initial_plan_length_m).least_energy_j
+                                                task.initial_plan_length_m,
+                                                power_ratio_prior=controller.power_ratio_prior).least_energy_j
             self.insufficient = self.least_energy_j > available_j
             if self.insufficient:
                 rospy.logwarn('task %s needs at least %.0f J, the battery has %.0f J left above its reserve'

@@ -67,12 +67,14 @@ class PeccDiagnostics(object):
         with node.lock:
             mode = node.controller.settings.mode
             finished = node.controller.finished_tasks
+            power_ratio = node.controller.power_ratio_prior
         if node.loop_errors:
             stat.summary(ERROR, '%d exception(s) in the loops, last: %s' % (node.loop_errors, node.last_loop_error))
         else:
             stat.summary(OK, 'mode %s' % mode)
         stat.add('mode', mode)
         stat.add('tasks finished', finished)
+        stat.add('power / profile, carried to the next task', '%.4f' % power_ratio)
         stat.add('loop exceptions', node.loop_errors)
         return stat
 

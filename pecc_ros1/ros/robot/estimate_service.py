@@ -98,7 +98,8 @@ class EstimateService(object):
                 settings = settings.copy(rd_des_m=float(request.rd_des_m))
             policy = controller.policy if own else None
             budget_j = self._budget_j(request.budget_j, own, task_budget_j)
-            estimate = estimate_task(controller.profile, settings, length_m, budget_j, policy)
+            estimate = estimate_task(controller.profile, settings, length_m, budget_j, policy,
+                                     controller.power_ratio_prior)
         return self._response(estimate, own, message)
 
     def _task_view(self, goal_xy):
