@@ -13,7 +13,8 @@ where the fastest RD-feasible pair fitted the budget in hindsight, how often PEC
 and its mean time / that pair's; then the grid's EBU ceiling (metrics.ebu_ceiling). Sorted: settings
 that meet the overrun and max-EBU targets first, then by time / oracle, then by EBU. Tune here on
 seeds that the reports do not use. --worlds FILE --world NAME tunes in one world of a worlds file (as
-pecc_evaluate --worlds: its own EE runs, budgets and oracle, the nominal profile).
+pecc_evaluate --worlds: its own EE runs, budgets and oracle, the nominal profile). --carry makes every
+run a task after a first one (its power ratio carried, as pecc_node does), not the first after start.
 """
 import argparse
 import collections
@@ -28,16 +29,30 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 from pecc_ros1.evaluation import grid, metrics, worlds  # noqa: E402
 from pecc_ros1.evaluation.cli import default_profile_path  # noqa: E402
+from pecc_ros1.evaluation.runner import carried_power_ratio, run_task  # noqa: E402
 from pecc_ros1.policy import CalibratedPolicy  # noqa: E402
 from pecc_ros1.profile import Profile  # noqa: E402
 
 
 def _cal_unit(item):
-    """In a worker: PECC-cal's run of one unit with the setting's constants."""
-    setting, unit = item
+    """In a worker: PECC-cal's run of one unit with the setting's constants, as a task after one that
+    measured power_ratio_prior."""
+    setting, unit, power_ratio_prior = item
     for name, value in setting.items():
         setattr(CalibratedPolicy, name, value)
-    return grid._controller_unit(unit)
+    world, route, rd_des_m, _level, budget_j, seed, mode = unit
+    profile, backend, spec = grid._worker_context(world)
+    return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j, spec.rail_rate_hz,
+                          spec.control_rate_hz, power_ratio_prior=power_ratio_prior)
+
+
+def _warm_up(spec, world, profile, budgets):
+    """The power ratio pecc_node carries out of one PECC-cal task in world (--carry): the first route at
+    the middle RD_des and budget level, on the seed before the grid's (a task the grid does not drive)."""
+    route, rd = spec.routes[0], spec.rd_des_m[len(spec.rd_des_m) // 2]
+    level = spec.budget_levels[len(spec.budget_levels) // 2]
+    return carried_power_ratio(world.backend(), route, spec.seed_offset - 1, profile, spec.settings('pecc_cal', rd),
+                               budgets[(route, rd, level)], spec.rail_rate_hz, spec.control_rate_hz)
 
 
 def _cache_key(spec, world):
@@ -72,11 +87,11 @@ def _budgets(spec, ee_runs):
     return metrics.budgets_from_ee(energy, spec.budget_factors)
 
 
-def evaluate(setting, spec, world_name, executor, ee_runs, oracle_runs, budgets):
+def evaluate(setting, spec, world_name, executor, ee_runs, oracle_runs, budgets, power_ratio_prior=1.0):
     units = [(world_name, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
              for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels
              for seed in spec.seed_list]
-    results = executor.map(_cal_unit, [(setting, unit) for unit in units])
+    results = executor.map(_cal_unit, [(setting, unit, power_ratio_prior) for unit in units])
     runs = dict(((route, rd, level, seed, mode), run) for (_w, route, rd, level, _b, seed, mode), run in results)
     rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, runs) if row['mode'] == 'pecc_cal']
     result = figures(rows)
@@ -135,6 +150,8 @@ def main(argv=None):
     parser.add_argument('--search', action='append', default=[], metavar='NAME=v1,v2,...')
     parser.add_argument('--worlds', help='a worlds YAML (as pecc_evaluate --worlds); with --world')
     parser.add_argument('--world', default=worlds.NOMINAL, help='the world of that file to tune in')
+    parser.add_argument('--carry', action='store_true',
+                        help='every run is a task after one that measured the robot (see _warm_up), not the first')
     parser.add_argument('--cache', help='pickle of EE and the oracle runs for this grid (reused when it matches)')
     parser.add_argument('--csv', help='also write every setting and its figures here')
     parser.add_argument('--rows', help="write the last setting's PECC-cal runs (runs.csv columns) here")
@@ -153,11 +170,13 @@ def main(argv=None):
         ee_runs, oracle_runs = _setup(spec, world, executor, args.cache)
         budgets = _budgets(spec, ee_runs)
         print('EE and oracle: %.0f s' % (time.time() - started))
+        power_ratio_prior = _warm_up(spec, world, profile, budgets) if args.carry else 1.0
+        print('power ratio carried into every run: %.4f%s' % (power_ratio_prior, ' (--carry)' if args.carry else ''))
         for values in itertools.product(*space.values()) if space else [()]:
             setting = dict(defaults)
             setting.update(zip(space.keys(), values))
             started = time.time()
-            result = evaluate(setting, spec, world.name, executor, ee_runs, oracle_runs, budgets)
+            result = evaluate(setting, spec, world.name, executor, ee_runs, oracle_runs, budgets, power_ratio_prior)
             table.append((setting, result))
             print('%s  %s  (%.0f s)' % (_short(setting, space), _line(result), time.time() - started))
             sys.stdout.flush()

@@ -74,12 +74,28 @@ class _RobotLink(object):
 
 
 def run_task(backend, route, seed, profile, settings, budget_j, rail_rate_hz=DEFAULT_RAIL_RATE_HZ,
-             control_rate_hz=DEFAULT_CONTROL_RATE_HZ, keep_decisions=False):
-    # type: (SimBackend, str, int, Profile, Settings, float, float, float, bool) -> TaskRun
-    """Drive route on seed from start to goal under settings with the budget budget_j [J]."""
+             control_rate_hz=DEFAULT_CONTROL_RATE_HZ, keep_decisions=False, power_ratio_prior=1.0):
+    # type: (SimBackend, str, int, Profile, Settings, float, float, float, bool, float) -> TaskRun
+    """Drive route on seed from start to goal under settings with the budget budget_j [J], as the first
+    task after pecc_node starts (power_ratio_prior 1) or after one that measured power_ratio_prior."""
+    _controller, sim, record = _drive(backend, route, seed, profile, settings, budget_j, rail_rate_hz,
+                                      control_rate_hz, power_ratio_prior)
+    return _task_run(route, seed, settings, budget_j, sim, record, keep_decisions)
+
+
+def carried_power_ratio(backend, route, seed, profile, settings, budget_j, rail_rate_hz=DEFAULT_RAIL_RATE_HZ,
+                        control_rate_hz=DEFAULT_CONTROL_RATE_HZ, power_ratio_prior=1.0):
+    # type: (SimBackend, str, int, Profile, Settings, float, float, float, float) -> float
+    """The power ratio pecc_node would carry to its next task after driving this one (run_task's)."""
+    controller, _sim, _record = _drive(backend, route, seed, profile, settings, budget_j, rail_rate_hz,
+                                       control_rate_hz, power_ratio_prior)
+    return controller.power_ratio_prior
+
+
+def _drive(backend, route, seed, profile, settings, budget_j, rail_rate_hz, control_rate_hz, power_ratio_prior):
     rail_period_s = 1.0 / float(rail_rate_hz)
     control_period_s = 1.0 / float(control_rate_hz)
-    controller, link = _start(backend, route, seed, profile, settings, budget_j)
+    controller, link = _start(backend, route, seed, profile, settings, budget_j, power_ratio_prior)
     sim = link.sim
     next_control_s = control_period_s
     while not sim.done and sim.time_s < MAX_TASK_S:
@@ -94,10 +110,10 @@ def run_task(backend, route, seed, profile, settings, budget_j, rail_rate_hz=DEF
             link.control_tick()
     outcome = 'succeeded' if sim.succeeded else 'aborted'
     record = controller.end_task(sim.time_s, outcome)
-    return _task_run(route, seed, settings, budget_j, sim, record, keep_decisions)
+    return controller, sim, record
 
 
-def _start(backend, route, seed, profile, settings, budget_j):
+def _start(backend, route, seed, profile, settings, budget_j, power_ratio_prior=1.0):
     """The controller and the robot at t = 0, the first decision applied.
 
     A probe robot gives the rail names, the initial plan and the start pose; the first decision is
@@ -106,6 +122,7 @@ def _start(backend, route, seed, profile, settings, budget_j):
     probe = backend.make_sim(route, seed, profile.f_max_hz, profile.s_max_limit_mps)
     rails = sorted(probe.measured_rail_power_w())
     controller = TaskController(profile, settings, rails, default_budget_j=budget_j)
+    controller.power_ratio_prior = float(power_ratio_prior)
     link = _RobotLink(probe, controller)
     controller.start_task('%s/%d' % (route, seed), probe.time_s, budget_j)
     link.feed_plan()

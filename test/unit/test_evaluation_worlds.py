@@ -11,7 +11,7 @@ import pytest
 
 from pecc_ros1.evaluation import cli, grid, worlds
 from pecc_ros1.evaluation.backend import SimBackend
-from pecc_ros1.evaluation.runner import run_task
+from pecc_ros1.evaluation.runner import carried_power_ratio, run_task
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile
 from pecc_ros1.sim.params import SimParams
@@ -104,6 +104,24 @@ def test_a_world_reaches_the_simulated_robot():
                       profile, settings, 1e9)
     assert hungry.duration_s == pytest.approx(nominal.duration_s, rel=1e-9)
     assert hungry.energy_j - nominal.energy_j == pytest.approx(2.0 * nominal.duration_s, rel=0.01)
+
+
+def test_a_dearer_robot_s_second_task_starts_from_what_its_first_measured():
+    # Every power term +20 %: PECC-cal's first task learns about 1.2 and carries it; the second task,
+    # started from it, takes a slower first pair than a first task does on the same budget.
+    profile = Profile.from_csv(cli.default_profile_path())
+    scale = dict((name, getattr(SimParams, name) * 1.2) for name in (
+        'motor_energized_w', 'clock_w_per_ghz_v2', 'activity_w_per_ghz_v2', 'cpu_leakage_w_per_v2', 'lidar_w',
+        'camera_w'))
+    backend = worlds.World('dearer', scale).backend()
+    settings = Settings(mode='pecc_cal', rd_des_m=0.5)
+    carried = carried_power_ratio(backend, 'PT', 99, profile, settings, 4000.0)
+    assert 1.1 < carried < 1.25
+    assert carried_power_ratio(SimBackend(), 'PT', 99, profile, settings, 4000.0) == pytest.approx(1.0, abs=0.02)
+    budget_j = 1.2 * run_task(SimBackend(), 'RS', 0, profile, Settings(mode='ee', rd_des_m=0.5), 1e9).energy_j
+    first = run_task(backend, 'RS', 0, profile, settings, budget_j)
+    second = run_task(backend, 'RS', 0, profile, settings, budget_j, power_ratio_prior=carried)
+    assert second.first_s_max_mps < first.first_s_max_mps
 
 
 @pytest.fixture(scope='module')
