@@ -51,3 +51,26 @@ def test_a_run_without_records_shows_dashes():
     run = make_run('pecc0', 'g', 'aborted', None, None, [], [])
     line = summary_table([run], budget_j=1000.0)[2]
     assert line.split()[:4] == ['pecc0', 'aborted', '-', '-']
+
+
+class FakeMaster(object):
+    """rosgraph.Master's getTopicTypes and getSystemState, for the topics a node subscribes to."""
+
+    def getTopicTypes(self):
+        return [['/move_base/status', 'actionlib_msgs/GoalStatusArray'],
+                ['/move_base/result', 'move_base_msgs/MoveBaseActionResult'],
+                ['/move_base/feedback', 'move_base_msgs/MoveBaseActionFeedback'],
+                ['/ina_publisher/cpu', 'std_msgs/Float64'], ['/other/status', 'actionlib_msgs/GoalStatusArray']]
+
+    def getSystemState(self):
+        subscribers = [['/move_base/status', ['/pecc', '/rviz']], ['/move_base/result', ['/pecc']],
+                       ['/move_base/feedback', ['/pecc']], ['/ina_publisher/cpu', ['/pecc']],
+                       ['/other/status', ['/someone']]]
+        return [[], subscribers, []]
+
+
+def test_the_action_topics_waited_for_are_the_nodes_status_and_result():
+    # A goal accepted before move_base's status publisher has connected pecc_node starts its task late.
+    from pecc_ros1.ros.sim.demo_client import _action_topics
+    assert _action_topics(FakeMaster(), '/pecc') == ['/move_base/status', '/move_base/result']
+    assert _action_topics(FakeMaster(), '/nobody') == []

@@ -151,11 +151,14 @@ def write_summary(path, document):
 
 # ---------------------------------------------------------------------------------------- ROS helpers
 def wait_until_metering(node_name, timeout_s=30.0, settle_s=1.0):
-    """Wait until node_name (pecc_node) meters every rail of its ~rails, then settle_s of sim time.
+    """Wait until node_name (pecc_node) meters every rail of its ~rails and hears move_base's action
+    status, then settle_s of sim time.
 
     Subscribed at the master is not yet connected: a busy publisher may accept a connection seconds
     later, and a task started before would miss energy. So after the subscriptions are registered it
-    waits for the node's "Power rails" diagnostic to be OK (every rail fresh)."""
+    waits for the node's "Power rails" diagnostic to be OK (every rail fresh), and for the publishers of
+    the action's status and result to list node_name among their connections (a goal accepted before
+    would start the task late: its first seconds unmetered)."""
     import rosgraph
     import rospy
     from diagnostic_msgs.msg import DiagnosticArray
@@ -181,9 +184,52 @@ def wait_until_metering(node_name, timeout_s=30.0, settle_s=1.0):
             continue
         if any(status.name == rails_status and status.level == 0 for status in array.status):
             break
+    wait_until_connected(node_name, _action_topics(master, node_name), deadline)
     end_s = rospy.get_time() + settle_s
     while rospy.get_time() < end_s and time.monotonic() < deadline + 10.0 and not rospy.is_shutdown():
         time.sleep(0.02)
+
+
+ACTION_TOPIC_TYPES = ('actionlib_msgs/GoalStatusArray',)
+ACTION_RESULT_SUFFIX = 'ActionResult'
+
+
+def _action_topics(master, node_name):
+    """The action status and result topics node_name subscribes to."""
+    types = dict(master.getTopicTypes())
+    subscribed = [topic for topic, nodes in master.getSystemState()[1] if node_name in nodes]
+    return [topic for topic in subscribed
+            if types.get(topic) in ACTION_TOPIC_TYPES or str(types.get(topic, '')).endswith(ACTION_RESULT_SUFFIX)]
+
+
+def wait_until_connected(subscriber_name, topics, deadline):
+    """Until every publisher of each topic lists subscriber_name among its connections (getBusInfo), or
+    time.monotonic() passes deadline (RuntimeError)."""
+    import rosgraph
+    import rospy
+    master = rosgraph.Master(rospy.get_name())
+    while True:
+        missing = [topic for topic in topics if not _publishers_connected(master, topic, subscriber_name)]
+        if not missing:
+            return
+        if time.monotonic() > deadline or rospy.is_shutdown():
+            raise RuntimeError('the publishers of %s have not connected %s' % (', '.join(missing), subscriber_name))
+        time.sleep(0.1)
+
+
+def _publishers_connected(master, topic, subscriber_name):
+    from xmlrpc.client import ServerProxy
+    import rospy
+    publishers = dict(master.getSystemState()[0]).get(topic, [])
+    for publisher in publishers:
+        try:
+            _code, _message, connections = ServerProxy(master.lookupNode(publisher)).getBusInfo(rospy.get_name())
+        except Exception:  # noqa: BLE001 - a publisher going away or not answering: not connected yet
+            return False
+        # getBusInfo rows: (id, the other end's caller id, direction, transport, topic, connected, info)
+        if not any(row[4] == topic and row[1] == subscriber_name and row[2] == 'o' for row in connections):
+            return False
+    return bool(publishers)
 
 
 def send_goal_and_wait(action_client, goal, timeout_s):
