@@ -47,11 +47,13 @@ def _cal_unit(item):
 
 
 def _warm_up(spec, world, profile, budgets):
-    """The power ratio pecc_node carries out of one PECC-cal task in world (--carry): the first route at
-    the middle RD_des and budget level, on the seed before the grid's (a task the grid does not drive)."""
+    """The power ratio pecc_node carries out of one PECC-cal task in world (--carry), with the code's
+    constants: the first route at the middle RD_des and budget level, on the seed before the grid's (after
+    it for a grid from seed 0): a task the grid does not drive."""
     route, rd = spec.routes[0], spec.rd_des_m[len(spec.rd_des_m) // 2]
     level = spec.budget_levels[len(spec.budget_levels) // 2]
-    return carried_power_ratio(world.backend(), route, spec.seed_offset - 1, profile, spec.settings('pecc_cal', rd),
+    seed = spec.seed_offset - 1 if spec.seed_offset > 0 else spec.seed_list[-1] + 1
+    return carried_power_ratio(world.backend(), route, seed, profile, spec.settings('pecc_cal', rd),
                                budgets[(route, rd, level)], spec.rail_rate_hz, spec.control_rate_hz)
 
 
