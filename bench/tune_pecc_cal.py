@@ -29,7 +29,7 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 from pecc_ros1.evaluation import grid, metrics, worlds  # noqa: E402
 from pecc_ros1.evaluation.cli import default_profile_path  # noqa: E402
-from pecc_ros1.evaluation.runner import carried_power_ratio, run_task  # noqa: E402
+from pecc_ros1.evaluation.runner import carried_power_ratio  # noqa: E402
 from pecc_ros1.policy import CalibratedPolicy  # noqa: E402
 from pecc_ros1.profile import Profile  # noqa: E402
 
@@ -40,10 +40,7 @@ def _cal_unit(item):
     setting, unit, power_ratio_prior = item
     for name, value in setting.items():
         setattr(CalibratedPolicy, name, value)
-    world, route, rd_des_m, _level, budget_j, seed, mode = unit
-    profile, backend, spec = grid._worker_context(world)
-    return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j, spec.rail_rate_hz,
-                          spec.control_rate_hz, power_ratio_prior=power_ratio_prior)
+    return grid._controller_unit(unit, power_ratio_prior)
 
 
 def _warm_up(spec, world, profile, budgets):

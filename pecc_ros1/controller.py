@@ -15,12 +15,12 @@ import logging
 import math
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
-from pecc_ros1.calibration import PerMetreCalibration, RouteEnergyModel
+from pecc_ros1.calibration import PerMetreCalibration
 from pecc_ros1.decide import Decision
 from pecc_ros1.energy import EnergyMeter
 from pecc_ros1.hardware.rail_sets import is_regeneration_rail
 from pecc_ros1.ledger import TaskLedger
-from pecc_ros1.policy import ControlState, Policy, Settings, make_policy
+from pecc_ros1.policy import CalibratedPolicy, ControlState, Policy, Settings, make_policy
 from pecc_ros1.profile import Profile
 from pecc_ros1.route import OdometerFromPoses, PlanTracker
 
@@ -202,8 +202,7 @@ class TaskController(object):
         """Keep what PECC-cal measured of this robot's power against its profile for the next policy: the
         ratio is the robot's (payload, floor, temperature), not the route's, and it is known only after
         some seconds of each task."""
-        model = getattr(self.policy, 'model', None)
-        measured = model.measured_power_ratio() if isinstance(model, RouteEnergyModel) else None
+        measured = self.policy.model.measured_power_ratio() if isinstance(self.policy, CalibratedPolicy) else None
         if measured is not None:
             self.power_ratio_prior = measured
 

@@ -170,12 +170,13 @@ def _setup_unit(unit):
     return unit, ee, simulate_candidates(backend, route, seed, profile, rd_des_m)
 
 
-def _controller_unit(unit):
-    # type: (Tuple[str, str, float, str, float, int, str]) -> Tuple[tuple, object]
+def _controller_unit(unit, power_ratio_prior=1.0):
+    # type: (Tuple[str, str, float, str, float, int, str], float) -> Tuple[tuple, object]
+    """One controller run; power_ratio_prior: the one a previous task measured (1: the first after start)."""
     world, route, rd_des_m, _level, budget_j, seed, mode = unit
     profile, backend, spec = _worker_context(world)
     return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j,
-                          spec.rail_rate_hz, spec.control_rate_hz)
+                          spec.rail_rate_hz, spec.control_rate_hz, power_ratio_prior=power_ratio_prior)
 
 
 def default_jobs():

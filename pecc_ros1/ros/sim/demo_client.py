@@ -184,13 +184,13 @@ def wait_until_metering(node_name, timeout_s=30.0, settle_s=1.0):
             continue
         if any(status.name == rails_status and status.level == 0 for status in array.status):
             break
-    wait_until_connected(node_name, _action_topics(master, node_name), deadline)
+    wait_until_connected(master, node_name, _action_topics(master, node_name), deadline)
     end_s = rospy.get_time() + settle_s
     while rospy.get_time() < end_s and time.monotonic() < deadline + 10.0 and not rospy.is_shutdown():
         time.sleep(0.02)
 
 
-ACTION_TOPIC_TYPES = ('actionlib_msgs/GoalStatusArray',)
+ACTION_STATUS_TYPE = 'actionlib_msgs/GoalStatusArray'
 ACTION_RESULT_SUFFIX = 'ActionResult'
 
 
@@ -199,17 +199,17 @@ def _action_topics(master, node_name):
     types = dict(master.getTopicTypes())
     subscribed = [topic for topic, nodes in master.getSystemState()[1] if node_name in nodes]
     return [topic for topic in subscribed
-            if types.get(topic) in ACTION_TOPIC_TYPES or str(types.get(topic, '')).endswith(ACTION_RESULT_SUFFIX)]
+            if types.get(topic) == ACTION_STATUS_TYPE or types.get(topic, '').endswith(ACTION_RESULT_SUFFIX)]
 
 
-def wait_until_connected(subscriber_name, topics, deadline):
+def wait_until_connected(master, subscriber_name, topics, deadline):
     """Until every publisher of each topic lists subscriber_name among its connections (getBusInfo), or
     time.monotonic() passes deadline (RuntimeError)."""
-    import rosgraph
     import rospy
-    master = rosgraph.Master(rospy.get_name())
     while True:
-        missing = [topic for topic in topics if not _publishers_connected(master, topic, subscriber_name)]
+        publishers = dict(master.getSystemState()[0])
+        missing = [topic for topic in topics
+                   if not _publishers_connected(master, publishers.get(topic, []), topic, subscriber_name)]
         if not missing:
             return
         if time.monotonic() > deadline or rospy.is_shutdown():
@@ -217,10 +217,9 @@ def wait_until_connected(subscriber_name, topics, deadline):
         time.sleep(0.1)
 
 
-def _publishers_connected(master, topic, subscriber_name):
+def _publishers_connected(master, publishers, topic, subscriber_name):
     from xmlrpc.client import ServerProxy
     import rospy
-    publishers = dict(master.getSystemState()[0]).get(topic, [])
     for publisher in publishers:
         try:
             _code, _message, connections = ServerProxy(master.lookupNode(publisher)).getBusInfo(rospy.get_name())
