@@ -303,3 +303,27 @@ class SensorNoise(object):
         gauss = self._rng.gauss
         rel, absolute = self._params.noise_rel, self._params.noise_abs_w
         return dict((rail, power + gauss(0.0, rel * abs(power) + absolute)) for rail, power in rails_w.items())
+
+
+class RailReadout(object):
+    """What an INA publisher reports of rails whose true energy is known: each rail's mean power since
+    the previous read, with the sensors' noise (the instantaneous power when no time passed)."""
+
+    def __init__(self, noise, start_s=None, start_energy_j=None):
+        # type: (SensorNoise, Optional[float], Optional[Dict[str, float]]) -> None
+        """start_s, start_energy_j: the first read averages from there (None: it reads the power then)."""
+        self._noise = noise
+        self._read_s = start_s
+        self._read_j = dict(start_energy_j or {})
+
+    def read(self, now_s, energy_j, power_w):
+        # type: (float, Dict[str, float], Dict[str, float]) -> Dict[str, float]
+        """now_s: the clock; energy_j: each rail's energy so far [J]; power_w: its power now [W]."""
+        if self._read_s is not None and now_s > self._read_s:
+            elapsed_s = now_s - self._read_s
+            means = dict((rail, (energy_j[rail] - self._read_j[rail]) / elapsed_s) for rail in energy_j)
+        else:
+            means = dict(power_w)
+        self._read_s = now_s
+        self._read_j = dict(energy_j)
+        return self._noise.apply(means)

@@ -26,7 +26,7 @@ import math
 from typing import Dict, List, Optional, Tuple, Union
 
 from pecc_ros1.sim import compute
-from pecc_ros1.sim.drive import SensorNoise
+from pecc_ros1.sim.drive import RailReadout, SensorNoise
 from pecc_ros1.sim.params import DEFAULT_PARAMS, SimParams
 from pecc_ros1.sim.physics import DEFAULT_F_HZ, DEFAULT_S_MAX_MPS, AgrSim
 from pecc_ros1.sim.planning import PlanningCycle
@@ -147,9 +147,7 @@ class SimSession(object):
         self._idle_pose = route_start_pose(self.default_route)
         self._idle_obstacles = _obstacles_of(self.default_route, ())
         self._rail_j = dict((rail, 0.0) for rail in compute.RAILS)
-        self._read_s = 0.0
-        self._read_j = dict(self._rail_j)
-        self._noise = SensorNoise('session:%d' % self.seed, self.params)
+        self._readout = RailReadout(SensorNoise('session:%d' % self.seed, self.params), 0.0, self._rail_j)
         self._cycles = []  # type: List[PlanningCycle]
 
     # ------------------------------------------------------------------ controls
@@ -349,14 +347,7 @@ class SimSession(object):
         # type: () -> Dict[str, float]
         """Each rail's mean power since the previous read [W], with the power sensors' noise (the
         instantaneous power when no time passed)."""
-        elapsed_s = self.time_s - self._read_s
-        if elapsed_s > 0.0:
-            means = dict((rail, (self._rail_j[rail] - self._read_j[rail]) / elapsed_s) for rail in self._rail_j)
-        else:
-            means = self.true_rail_power_w()
-        self._read_s = self.time_s
-        self._read_j = dict(self._rail_j)
-        return self._noise.apply(means)
+        return self._readout.read(self.time_s, self._rail_j, self.true_rail_power_w())
 
     # ------------------------------------------------------------------ internals
     def _add_idle_energy(self, dt_s):
