@@ -37,8 +37,17 @@ install(DIRECTORY launch cfg config rviz
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
+  # The real-stack rostests (test/ros/real_*.test) need the real move_base: a robot's ros-*-navigation,
+  # or the workspace `./dev.sh nav` builds, sourced before this one is configured (dev.sh does it).
+  find_package(move_base QUIET)
+  if(NOT move_base_FOUND)
+    message(STATUS "move_base not found: the real-stack rostests (test/ros/real_*.test) are left out")
+  endif()
   file(GLOB PECC_ROSTESTS ${PECC_GLOB_FLAGS} ${PROJECT_SOURCE_DIR}/test/ros/*.test)
   foreach(test_file ${PECC_ROSTESTS})
-    add_rostest(${test_file})
+    get_filename_component(test_name ${test_file} NAME)
+    if(move_base_FOUND OR NOT test_name MATCHES "^real_")
+      add_rostest(${test_file})
+    endif()
   endforeach()
 endif()
