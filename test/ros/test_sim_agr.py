@@ -181,15 +181,16 @@ class SimAgrTest(unittest.TestCase):
         self.assertGreater(len(feedback), 0.8 * 20.0 * task['duration_s'])
         self.assertEqual(set(frame for _, frame, _, _ in feedback), {'map'})
         self.assertLess(math.hypot(feedback[-1][2] - goal_xy[0], feedback[-1][3] - goal_xy[1]), 0.5)
-        # plans: each twice, back to back; one more per unknown obstacle; a detour makes the plan longer
-        # than what was left of the previous one
+        # plans: each twice, back to back, the second with the goal pose appended (as NavfnROS's); one more
+        # per unknown obstacle; a detour makes the plan longer than what was left of the previous one
         sim_sleep(0.5)
         with self.rec.lock:
             plans = self.rec.plans[first_plan:]
         self.assertEqual(len(plans), 2 * task['plan_version'])
         self.assertEqual(task['plan_version'], 1 + len(unknown_obstacles(ROUTE, SEED)))
         distinct = plans[::2]
-        self.assertEqual([p[1] for p in plans[1::2]], [p[1] for p in distinct])
+        self.assertEqual([p[1][:-1] for p in plans[1::2]], [p[1] for p in distinct])
+        self.assertEqual([p[1][-1] for p in plans[1::2]], [p[1][-1] for p in distinct])
         self.assertEqual(set(p[2] for p in plans), {'map'})
         self.assertGreater(len(distinct[0][1]), 1000)   # dense, like NavfnROS (0.05 m)
         for old, new in zip(distinct[:-1], distinct[1:]):

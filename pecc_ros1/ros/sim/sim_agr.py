@@ -15,7 +15,8 @@ ROS API (docs/ros_api.md's "sim_agr" section has the same with every default)
                  or the goal is refused; preempted on cancel or a newer goal)
   Subscribed     /move_base_simple/goal (geometry_msgs/PoseStamped): turned into an action goal
   Published      /clock (rosgraph_msgs/Clock); /move_base/NavfnROS/plan (nav_msgs/Path, map frame,
-                 each plan twice back to back, on a new goal and each replan); /move_base/current_goal
+                 each plan twice back to back, the second with the goal pose appended as NavfnROS's,
+                 on a new goal and each replan); /move_base/current_goal
                  (geometry_msgs/PoseStamped); /odom (nav_msgs/Odometry); /tf map->odom (identity)
                  and odom->base_link; /scan (sensor_msgs/LaserScan, stamped with the scan time of each
                  planning cycle); /cmd_vel (geometry_msgs/Twist, at the cycle's command time);
@@ -266,9 +267,12 @@ class SimAgrNode(SimRobotNode):
         if points is None:
             return
         path = self.path_message(points.tolist())
-        # NavfnROS publishes each plan twice, back to back: subscribers must take repeats in their stride.
+        # NavfnROS publishes each plan twice, back to back (navfn_ros.cpp: getPlanFromPotential, then
+        # makePlan once it has appended the goal): the second copy ends with the goal pose once more.
         self.plan_pub.publish(path)
-        self.plan_pub.publish(path)
+        with_goal = Path(header=path.header, poses=list(path.poses))
+        with_goal.poses.append(PoseStamped(header=path.header, pose=path.poses[-1].pose))
+        self.plan_pub.publish(with_goal)
 
     def path_message(self, points_xy):
         """A polyline as a grid planner's nav_msgs/Path (map frame, a pose every ~plan_resolution_m)."""
