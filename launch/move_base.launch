@@ -9,9 +9,10 @@
   <arg name="base_local_planner" default="dwa_local_planner/DWAPlannerROS"
        doc="dwa_local_planner/DWAPlannerROS | base_local_planner/TrajectoryPlannerROS"/>
   <arg name="output" default="log"/>
+  <arg name="respawn" default="false"/>
   <arg name="config_dir" default="$(find pecc_ros1)/config/move_base"/>
 
-  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)">
+  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)" respawn="$(arg respawn)">
     <param name="base_global_planner" value="$(arg base_global_planner)"/>
     <param name="base_local_planner" value="$(arg base_local_planner)"/>
     <rosparam file="$(arg config_dir)/move_base.yaml" command="load"/>

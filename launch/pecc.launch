@@ -27,6 +27,7 @@
   <arg name="cpufreq_root" default="" doc="sysfs cpu root, e.g. /sys/devices/system/cpu"/>
   <arg name="nvpmodel_conf" default="" doc="e.g. /etc/nvpmodel.conf"/>
   <arg name="speed_server" default="" doc="the local planner's dynamic_reconfigure server"/>
+  <arg name="plan_topic" default="" doc="the global planner's plan (nav_msgs/Path), e.g. /move_base/GlobalPlanner/plan"/>
   <arg name="pose_source" default="" doc="tf | feedback | auto"/>
   <arg name="s_max_ceiling_mps" default="" doc="the robot's safe top speed [m/s] (set it on a robot); 0 = none"/>
   <arg name="ledger_path" default="" doc="task ledger (JSON lines); default $ROS_HOME/pecc_ledger.jsonl"/>
@@ -61,6 +62,7 @@
     <param if="$(eval cpufreq_root != '')" name="cpufreq_root" value="$(arg cpufreq_root)"/>
     <param if="$(eval nvpmodel_conf != '')" name="nvpmodel_conf" value="$(arg nvpmodel_conf)"/>
     <param if="$(eval speed_server != '')" name="speed_server" value="$(arg speed_server)"/>
+    <param if="$(eval plan_topic != '')" name="plan_topic" value="$(arg plan_topic)"/>
     <param if="$(eval pose_source != '')" name="pose_source" value="$(arg pose_source)"/>
     <param if="$(eval s_max_ceiling_mps != '')" name="s_max_ceiling_mps" value="$(arg s_max_ceiling_mps)" type="double"/>
     <param if="$(eval ledger_path != '')" name="ledger_path" value="$(arg ledger_path)"/>

@@ -6,11 +6,20 @@
        side and ends the launch.
          roslaunch pecc_ros1 sim_demo.launch
          roslaunch pecc_ros1 sim_demo.launch route:=QU seed:=4 controllers:="ee pecc0 pecc_cal" speedup:=3
-       Files (ledger, the sim's task log, demo_client's summary.json, the fake sysfs tree) go to work_dir. -->
+       Files (ledger, the sim's task log, demo_client's summary.json, the fake sysfs tree) go to work_dir.
+       move_base:=real: the real move_base (launch/move_base.launch; ./dev.sh nav builds it) drives the
+       simulated AGR on the route's world, which sim_agr publishes on /map; before each run the robot is put
+       back at the route's start (sim_agr's ~reset).
+         roslaunch pecc_ros1 sim_demo.launch move_base:=real base_global_planner:=global_planner/GlobalPlanner -->
   <arg name="route" default="RS" doc="RS | PT | QU | profiling (pecc_ros1.sim.routes)"/>
   <arg name="seed" default="3" doc="the route's unknown obstacles (the same for every controller; 9: two
        blocking ones, the plan grows 22 %)"/>
-  <arg name="speedup" default="4.0" doc="sim time per wall second"/>
+  <arg name="move_base" default="standin" doc="standin: sim_agr plays move_base too; real: the real move_base drives it"/>
+  <arg name="base_global_planner" default="navfn/NavfnROS" doc="with move_base:=real: navfn/NavfnROS | global_planner/GlobalPlanner"/>
+  <arg name="base_local_planner" default="dwa_local_planner/DWAPlannerROS"
+       doc="with move_base:=real: dwa_local_planner/DWAPlannerROS | base_local_planner/TrajectoryPlannerROS"/>
+  <arg name="speedup" default="$(eval 2.0 if move_base == 'real' else 4.0)"
+       doc="sim time per wall second (2 under the real move_base: it plans and controls in sim time)"/>
   <arg name="controllers" default="ee pecc0 pecc_cal" doc="pecc_node modes driven in turn (ee first)"/>
   <arg name="budget" default="0.0" doc="energy budget of the PECC runs [J]; 0 = budget_factor x EE's energy"/>
   <arg name="budget_factor" default="1.15"/>
@@ -30,7 +39,14 @@
   <param name="/sim_agr/cpufreq_root"
          command="$(find pecc_ros1)/nodes/sim_agr --make-cpufreq-tree $(arg work_dir)/sysfs"/>
 
+  <arg name="real" value="$(eval move_base == 'real')"/>
+  <!-- The local planner's server (the speed cap) and the global planner's plan, by plugin name. -->
+  <arg name="planner_server" value="$(eval '/move_base/' + (base_local_planner.split('/')[-1] if real else 'DWAPlannerROS'))"/>
+  <arg name="plan_topic" value="$(eval '/move_base/' + (base_global_planner.split('/')[-1] if real else 'NavfnROS') + '/plan')"/>
+
   <node pkg="pecc_ros1" type="sim_agr" name="sim_agr" output="$(arg output)" required="true">
+    <param name="move_base" value="$(arg move_base)"/>
+    <param name="dwa_namespace" value="$(arg planner_server)"/>
     <param name="route" value="$(arg route)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="speedup" value="$(arg speedup)"/>
@@ -38,13 +54,19 @@
     <param name="task_log" value="$(arg work_dir)/sim_tasks.jsonl"/>
   </node>
 
+  <include if="$(arg real)" file="$(find pecc_ros1)/launch/move_base.launch">
+    <arg name="base_global_planner" value="$(arg base_global_planner)"/>
+    <arg name="base_local_planner" value="$(arg base_local_planner)"/>
+  </include>
+
   <include file="$(find pecc_ros1)/launch/pecc.launch">
     <arg name="profile" value="$(arg profile)"/>
     <arg name="rails" value="$(find pecc_ros1)/config/sim_rails.yaml"/>
     <arg name="mode" value="ee"/>
     <arg name="frequency_backend" value="cpufreq"/>
     <arg name="cpufreq_root" value="$(arg work_dir)/sysfs/devices/system/cpu"/>
-    <arg name="speed_server" value="/move_base/DWAPlannerROS"/>
+    <arg name="speed_server" value="$(arg planner_server)"/>
+    <arg name="plan_topic" value="$(arg plan_topic)"/>
     <arg name="ledger_path" value="$(arg work_dir)/pecc_ledger.jsonl"/>
     <arg name="output" value="$(arg output)"/>
   </include>
@@ -63,6 +85,7 @@
     <param name="rd_des" value="$(arg rd_des)"/>
     <param name="ledger_path" value="$(arg work_dir)/pecc_ledger.jsonl"/>
     <param name="summary_path" value="$(arg work_dir)/summary.json"/>
+    <param if="$(arg real)" name="reset_service" value="/sim_agr/reset"/>
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find pecc_ros1)/rviz/pecc.rviz"

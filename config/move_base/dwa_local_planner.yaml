@@ -19,7 +19,7 @@ DWAPlannerROS:
   trans_stopped_vel: 0.05     # the sim's stopped_speed_mps
   theta_stopped_vel: 0.1
   xy_goal_tolerance: 0.1
-  yaw_goal_tolerance: 0.3
+  yaw_goal_tolerance: 3.15    # any heading: the stand-in does not simulate the goal's orientation either
   latch_xy_goal_tolerance: true
   prune_plan: true
   sim_time: 1.7

@@ -10,14 +10,17 @@ too (as in the paper, where EE and PECC share a budget).
 
 ROS API
   Action client  move_base (move_base_msgs/MoveBaseAction)
-  Service client <pecc_node>/set_budget (pecc_ros1/SetBudget); dynamic_reconfigure <pecc_node>
+  Service client <pecc_node>/set_budget (pecc_ros1/SetBudget); dynamic_reconfigure <pecc_node>;
+                 ~reset_service (std_srvs/Trigger), when set
   Subscribed     <sim_node>/last_task (std_msgs/String, JSON); /latency_monitor/latency_s and
                  /latency_monitor/observed_rd_m (std_msgs/Float64), when present
   Parameters     ~route (str, RS), ~controllers (str 'ee pecc_cal' or list), ~budget (float J, 0 = from
                  EE), ~budget_factor (1.15), ~rd_des (m, 0.5), ~pecc_node (/pecc), ~sim_node (/sim_agr),
                  ~ledger_path (pecc_node's ~ledger_path), ~goal_timeout_s (sim s, 900),
                  ~connect_timeout_s (wall s, 60), ~summary_path ('' = none: JSON of the
-                 runs, the budget and how it was set, and the printed table, written once all runs are done)
+                 runs, the budget and how it was set, and the printed table, written once all runs are done),
+                 ~reset_service ('' = none; under the real move_base sim_agr's ~reset, called before each
+                 run: the robot back at the route's start, move_base's costmaps cleared)
 The table functions are ROS-free (unit-tested); rospy and friends are imported by the client only.
 """
 import json
@@ -279,6 +282,7 @@ class DemoClient(object):
         self.goal_timeout_s = float(rospy.get_param('~goal_timeout_s', 900.0))
         connect_timeout_s = float(rospy.get_param('~connect_timeout_s', 60.0))
         self.summary_path = str(rospy.get_param('~summary_path', ''))
+        self.reset_service = str(rospy.get_param('~reset_service', ''))
         if self.budget_j <= 0.0 and self.controllers[0] != EE:
             raise ValueError('~controllers: with no ~budget the budget comes from the EE run, so ee must come '
                              'first (got %s)' % ' '.join(self.controllers))
@@ -300,6 +304,10 @@ class DemoClient(object):
         self.move_base = actionlib.ActionClient('move_base', MoveBaseAction)
         if not self.move_base.wait_for_server(rospy.Duration(connect_timeout_s)):
             raise RuntimeError('move_base action server not found')
+        if self.reset_service:
+            from std_srvs.srv import Trigger
+            rospy.wait_for_service(self.reset_service, timeout=connect_timeout_s)
+            self.reset = rospy.ServiceProxy(self.reset_service, Trigger)
         rospy.wait_for_service(pecc + '/set_budget', timeout=connect_timeout_s)
         self.set_budget = rospy.ServiceProxy(pecc + '/set_budget', SetBudget)
         self.pecc = Client(pecc, timeout=connect_timeout_s)
@@ -345,6 +353,11 @@ class DemoClient(object):
         from actionlib_msgs.msg import GoalStatus
         from move_base_msgs.msg import MoveBaseGoal
         rospy = self._rospy
+        if self.reset_service:   # under the real move_base: the robot drives back to no start by itself
+            response = self.reset()
+            if not response.success:
+                raise RuntimeError('%s refused: %s' % (self.reset_service, response.message))
+            self._say('reset: %s' % response.message)
         self.pecc.update_configuration({'mode': controller, 'rd_des': self.rd_des_m})
         if controller != EE or self.budget_j > 0.0:
             response = self.set_budget(self.budget_j)
