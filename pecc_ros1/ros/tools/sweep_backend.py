@@ -38,6 +38,7 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 from pecc_ros1.hardware import rail_sets
 from pecc_ros1.pair_grid import F_MATCH_TOLERANCE_HZ
@@ -152,9 +153,12 @@ class RosSweepBackend(object):
 
     def __init__(self, route, rails, speed_actuator, frequency_actuator, move_base_ns='move_base',
                  scan_topic='/scan', cmd_vel_topic='/cmd_vel', odom_topic='/odom', goal_timeout_s=600.0,
-                 settle_s=1.0, connect_timeout_s=30.0, actuator_timeout_s=10.0):
-        # type: (RouteGoals, Dict[str, str], SpeedActuator, FrequencyActuator, str, str, str, str, float, float, float, float) -> None
+                 settle_s=1.0, connect_timeout_s=30.0, actuator_timeout_s=10.0, reset_service=''):
+        # type: (RouteGoals, Dict[str, str], SpeedActuator, FrequencyActuator, str, str, str, str, float, float, float, float, str) -> None
+        """reset_service: a std_srvs/Trigger that puts the robot back at the start (sim_agr's ~reset under the
+        real move_base), called before each run instead of driving to the route's start pose."""
         self.route = route
+        self.reset_service = reset_service
         self.route_name = route.name
         self.rails = dict(rails)
         self.speed_actuator = speed_actuator
@@ -211,7 +215,9 @@ class RosSweepBackend(object):
         if not self._started:
             self.start()
         self._set_pair(f_hz, s_max_mps)
-        if self.route.start is not None and not self._drive(self.route.start):
+        if self.reset_service:
+            self._reset()
+        elif self.route.start is not None and not self._drive(self.route.start):
             raise BackendError('could not drive back to the start pose %r (move_base: %s): the next runs would '
                                'not start from the same place' % (self.route.start, self._state_name()))
         at_start_s = self._now_s()
@@ -281,6 +287,15 @@ class RosSweepBackend(object):
         if applied_mps is None or abs(applied_mps - s_max_mps) > CAP_APPLIED_TOLERANCE_MPS:
             raise BackendError('asked DWA for a %.3f m/s cap, it holds %r m/s (clamped by its limits?)'
                                % (s_max_mps, applied_mps))
+
+    def _reset(self):
+        try:
+            rospy.wait_for_service(self.reset_service, self.connect_timeout_s)
+            response = rospy.ServiceProxy(self.reset_service, Trigger)()
+        except (rospy.ROSException, rospy.ServiceException) as error:
+            raise BackendError('--reset-service %s: %s' % (self.reset_service, error))
+        if not response.success:
+            raise BackendError('--reset-service %s refused: %s' % (self.reset_service, response.message))
 
     def _drive(self, pose):
         """Send one goal and wait for its end; True when move_base reached it."""
@@ -422,6 +437,9 @@ def add_ros_arguments(parser):
     group.add_argument('--odom-topic', default='/odom', help='nav_msgs/Odometry (default /odom)')
     group.add_argument('--goal-timeout-s', type=float, default=600.0, help='per goal, then cancelled (default 600)')
     group.add_argument('--settle-s', type=float, default=1.0, help='wait after setting the pair (default 1 s)')
+    group.add_argument('--reset-service', default='',
+                       help='std_srvs/Trigger called before each run instead of driving to the start pose '
+                            '(sim_agr\'s /sim_agr/reset under the real move_base)')
     group.add_argument('--connect-timeout-s', type=float, default=30.0,
                        help='for move_base, the DWA server and the rails (default 30 s)')
 
@@ -516,7 +534,7 @@ def backend_from_args(args, route=None):
     return RosSweepBackend(route, rails, speed, FrequencyActuator(frequency_backend, args.frequency_backend),
                            move_base_ns=args.move_base, scan_topic=args.scan_topic, cmd_vel_topic=args.cmd_vel_topic,
                            odom_topic=args.odom_topic, goal_timeout_s=args.goal_timeout_s, settle_s=args.settle_s,
-                           connect_timeout_s=args.connect_timeout_s)
+                           connect_timeout_s=args.connect_timeout_s, reset_service=args.reset_service)
 
 
 def main(argv=None):
