@@ -53,16 +53,20 @@ class Goal(object):
     """One goal of a scenario: a route's goal (route set) or a straight leg of leg_m along x from where the
     robot stands; cancelled cancel_after_s of sim time after it was sent (None: driven to its end)."""
 
-    def __init__(self, route=None, leg_m=None, cancel_after_s=None):
-        # type: (Optional[str], Optional[float], Optional[float]) -> None
+    def __init__(self, route=None, leg_m=None, cancel_after_s=None, xy=None):
+        # type: (Optional[str], Optional[float], Optional[float], Optional[tuple]) -> None
+        """xy: a goal at this point of the map instead (x [m], y [m])."""
         self.route = route
         self.leg_m = leg_m
         self.cancel_after_s = cancel_after_s
+        self.xy = xy
 
 
 class Scenario(object):
-    def __init__(self, name, description, goals, route='RS', seed=3, speed_cap_mps=1.0):
-        # type: (str, str, List[Goal], str, int, float) -> None
+    def __init__(self, name, description, goals, route='RS', seed=3, speed_cap_mps=1.0, real_move_base=False):
+        # type: (str, str, List[Goal], str, int, float, bool) -> None
+        """real_move_base: the real move_base (launch/move_base.launch, its workspace sourced) drives sim_agr."""
+        self.real_move_base = real_move_base
         self.name = name
         self.description = description
         self.goals = goals
@@ -79,6 +83,11 @@ SCENARIOS = dict((scenario.name, scenario) for scenario in (
     # callbacks lag its result callback under load (0.08 s of sim time seen at playback rate 2): ~4 J.
     Scenario('sim_two_tasks', 'a 30 m straight leg driven to its end, then a 40 m one cancelled after 30 s',
              [Goal(leg_m=-30.0), Goal(leg_m=40.0, cancel_after_s=30.0)]),
+    # move_base's own topics: its NavfnROS plans (twice a cycle, the second with the goal), its status,
+    # feedback and result, DWA's commands; needs the navigation workspace (./dev.sh nav) sourced.
+    Scenario('real_rs', 'the real move_base (NavfnROS + DWAPlannerROS) drives RS (seed 9) to its second '
+             'corner, 29 m with a blocking obstacle the map lacks, at 0.88 m/s',
+             [Goal(xy=(30.0, 12.0))], seed=9, speed_cap_mps=0.88, real_move_base=True),
 ))
 
 
@@ -200,7 +209,9 @@ def _drive(client, scenario, say):
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = 'map'
         goal.target_pose.header.stamp = rospy.Time.now()
-        if goal_spec.route:
+        if goal_spec.xy is not None:
+            x_m, y_m = goal_spec.xy
+        elif goal_spec.route:
             x_m, y_m = get_route(goal_spec.route).waypoints_xy_m[-1]
         else:
             x_m, y_m = odom.pose.pose.position.x + goal_spec.leg_m, odom.pose.pose.position.y
@@ -356,7 +367,11 @@ def record(scenario, out_dir, speedup=4.0, say=print):
         for key, value in (('route', scenario.route), ('seed', scenario.seed), ('speedup', float(speedup)),
                            ('sysfs_root', os.path.join(work_dir, 'sysfs'))):
             master.setParam('/sim_agr/%s' % key, value)
+        if scenario.real_move_base:
+            master.setParam('/sim_agr/move_base', 'real')
         processes.start(['rosrun', 'pecc_ros1', 'sim_agr'])
+        if scenario.real_move_base:
+            processes.start(['roslaunch', 'pecc_ros1', 'move_base.launch'])
         rospy.init_node('record_test_bags', disable_signals=True)
         _wait(lambda: rospy.get_time() > 0.0, 60.0, 'the sim clock')
         client = _make_action_client()
