@@ -4,12 +4,16 @@ ROS-free. Writes run in a worker thread (nvpmodel is a subprocess that may take 
 loop only posts the newest target. The settings found at start are snapshotted and written back at
 shutdown (and at task end where configured), but only if this actuator wrote something.
 
-The first failed write (no permission, a file that rejects the value, nvpmodel failing) is logged once,
-with what to do about it, and frequency control stays off from then on: PECC goes on with the speed cap
-alone. Restoring is still attempted at shutdown, since a write may have half-succeeded.
+A failed write (no permission, a read-only tree, a file that rejects the value, nvpmodel failing) is
+logged once, with what to do about it, and PECC goes on with the speed cap alone; the caller retries the
+failed write once per control period (retry()), so when the fault clears (the tree writable again, a
+udev rule come late) frequency control is back within a period, and that is logged once too. Restoring
+is still attempted at shutdown, since a write may have half-succeeded. A backend that cannot be built,
+or settings that cannot be read at start, keep frequency control off for the node's life.
 """
 import logging
 import threading
+import time
 from typing import Any, Callable, Dict, Optional
 
 from pecc_ros1.hardware.cpufreq import CpuFreq, CpuFreqError, CpuFreqPermissionError
@@ -67,7 +71,12 @@ class FrequencyActuator(object):
         self.kind = kind
         self._lock = threading.Lock()
         self._snapshot = None  # type: Any  # the backend's own snapshot type
-        self.disabled_reason = unavailable_reason  # type: Optional[str]
+        self.disabled_reason = unavailable_reason  # type: Optional[str]  # off for good (see start())
+        self.write_error = None  # type: Optional[str]  # the last write failed: retried until one works
+        self._retry = None  # type: Optional[tuple]  # the request that failed, posted again by retry()
+        self._failing_since_s = None  # type: Optional[float]  # monotonic
+        self.faults = 0  # write faults so far, each counted once however long it lasted
+        self.last_recovery = None  # type: Optional[str]  # how the last fault ended
         self.requested_f_hz = None  # type: Optional[float]
         self.applied_f_hz = None  # type: Optional[float]
         self.writes = 0
@@ -108,22 +117,43 @@ class FrequencyActuator(object):
         return self.backend is not None and self.disabled_reason is None
 
     @property
+    def error(self):
+        # type: () -> Optional[str]
+        """Why frequency control is not in force now (None: it is, or the backend is none)."""
+        return self.disabled_reason or self.write_error
+
+    @property
     def failed(self):
         # type: () -> bool
-        return self.disabled_reason is not None
+        return self.error is not None
 
     def request(self, f_hz):
         # type: (float) -> None
         worker = self._worker
         if worker is None or not self.enabled:
             return
-        self.requested_f_hz = float(f_hz)
-        worker.post((_SET, float(f_hz)))
+        with self._lock:  # a retry() never posts an older target after this one
+            self.requested_f_hz = float(f_hz)
+            self._retry = None
+            worker.post((_SET, float(f_hz)))
 
     def request_restore(self):
         # type: () -> None
         if self._worker is not None and self._snapshot is not None:
-            self._worker.post((_RESTORE, None))
+            with self._lock:
+                self._retry = None
+                self._worker.post((_RESTORE, None))
+
+    def retry(self):
+        # type: () -> None
+        """Post the write that failed again, unless the worker is still busy (the control loop calls this
+        every period): frequency control comes back within a period of the fault clearing."""
+        worker = self._worker
+        if worker is None or not worker.wait_idle(0.0):
+            return
+        with self._lock:
+            if self._retry is not None:
+                worker.post(self._retry)
 
     def shutdown(self, timeout_s=5.0):
         # type: (float) -> bool
@@ -159,9 +189,10 @@ class FrequencyActuator(object):
     def state(self):
         # type: () -> Dict
         with self._lock:
-            return {'backend': self.kind, 'enabled': self.enabled, 'error': self.disabled_reason,
+            return {'backend': self.kind, 'enabled': self.enabled, 'error': self.error,
                     'requested_f_hz': self.requested_f_hz, 'applied_f_hz': self.applied_f_hz,
-                    'writes': self.writes, 'restores': self.restores, 'backend_status': self.backend_status,
+                    'writes': self.writes, 'restores': self.restores, 'faults': self.faults,
+                    'last_recovery': self.last_recovery, 'backend_status': self.backend_status,
                     'backend_fields': dict(self.backend_fields)}
 
     # ------------------------------------------------------------------ worker
@@ -181,12 +212,13 @@ class FrequencyActuator(object):
         try:
             applied_f_hz = self.backend.set_frequency(f_hz)
         except BACKEND_ERRORS as error:
-            self._disable('cannot set %.4g GHz: %s%s' % (f_hz / 1e9, error, _advice(error)))
+            self._fail('cannot set %.4g GHz: %s%s' % (f_hz / 1e9, error, _advice(error)), (_SET, f_hz))
             return
         with self._lock:
             self.applied_f_hz = applied_f_hz
             self.writes += 1
         LOG.info('CPU frequency %.4g GHz applied (%s, asked %.4g GHz)', applied_f_hz / 1e9, self.kind, f_hz / 1e9)
+        self._recovered('frequency control resumed, %.4g GHz applied' % (applied_f_hz / 1e9))
         self._refresh_status()
 
     def refresh_status(self):
@@ -216,13 +248,14 @@ class FrequencyActuator(object):
         try:
             self.backend.restore(self._snapshot)
         except BACKEND_ERRORS as error:
-            LOG.error('frequency backend %s: cannot restore the settings found at start: %s', self.kind, error)
+            self._fail('cannot restore the settings found at start: %s' % error, (_RESTORE, None))
             return
         self._touched = False
         with self._lock:
             self.applied_f_hz = None
             self.restores += 1
         LOG.info('CPU frequency settings found at start restored (%s)', self.kind)
+        self._recovered('the settings found at start restored')
         self._refresh_status()
 
     def _persist_before_first_write(self):
@@ -235,6 +268,34 @@ class FrequencyActuator(object):
         except Exception as error:  # the frequency is still set: a kill would lose the settings found
             LOG.error('frequency backend %s: the settings found could not be kept on disk (%s); a kill before '
                       'the restore would lose them', self.kind, error)
+
+    def _fail(self, reason, request):
+        # type: (str, tuple) -> None
+        """A write failed: keep it for retry(); the first failure of a fault is logged, its repeats not."""
+        with self._lock:
+            first = self.write_error is None
+            self.write_error = 'frequency backend %s: %s' % (self.kind, reason)
+            # A newer request posted meanwhile runs next, and its outcome replaces this one.
+            self._retry = request
+            if first:
+                self._failing_since_s = time.monotonic()
+                self.faults += 1
+        if first and request[0] == _SET:
+            LOG.error('%s; frequency control is off until a write succeeds (tried again every control period), '
+                      'PECC uses the speed cap only', self.write_error)
+        elif first:
+            LOG.error('%s; tried again every control period while the node runs', self.write_error)
+
+    def _recovered(self, what):
+        # type: (str) -> None
+        """A write succeeded: a fault in progress is over (logged once, kept for /diagnostics)."""
+        with self._lock:
+            error, self.write_error, self._retry = self.write_error, None, None
+            if error is None:
+                return
+            lasted_s = time.monotonic() - (self._failing_since_s or time.monotonic())
+            self.last_recovery = 'recovered after %.1f s of speed-only control (%s)' % (lasted_s, error)
+        LOG.info('frequency backend %s: writes work again, %s; %s', self.kind, what, self.last_recovery)
 
     def _disable(self, reason):
         # type: (str) -> None

@@ -194,6 +194,33 @@ def khz(f_hz):
     return str(int(round(f_hz / 1e3)))
 
 
+class ReadOnly(object):
+    """A directory of the test's own made read-only by a bind mount on itself, as a disk remounted ro:
+    every write under it fails with EROFS, root's too; clear() unmounts it (so does close_world).
+    Needs root (CAP_SYS_ADMIN), as the rostests have."""
+
+    mounted = []  # type: list  # every ReadOnly set and not yet cleared
+
+    def __init__(self, path):
+        self.path = path
+
+    def set(self):
+        for args in (['--bind', self.path, self.path], ['-o', 'remount,ro,bind', self.path]):
+            completed = subprocess.run(['mount'] + args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                       universal_newlines=True)
+            if args[0] == '--bind' and completed.returncode == 0:
+                ReadOnly.mounted.append(self)
+            if completed.returncode != 0:
+                self.clear()
+                raise AssertionError('mount %s failed (the test needs root to make %s read-only): %s'
+                                     % (' '.join(args), self.path, completed.stdout))
+
+    def clear(self):
+        if self in ReadOnly.mounted:
+            subprocess.run(['umount', self.path], check=True)
+            ReadOnly.mounted.remove(self)
+
+
 def ledger(tmp_dir):
     path = os.path.join(tmp_dir, 'ledger.jsonl')
     return read_ledger(path) if os.path.exists(path) else []
@@ -534,7 +561,9 @@ def start_world(**overrides):
 def close_world(parts, processes, observer, tmp_dir):
     """Ends a test's world: the fake robot parts first (no samples or goals into a stopping node), then the
     processes in the order given (pecc_node before the DWA stand-in, so it can restore what it found), the
-    observer last; then the test's files."""
+    observer last; then the test's files (a directory made read-only is writable again first)."""
+    for read_only in list(ReadOnly.mounted):
+        read_only.clear()
     for part in parts:
         part.stop()
     for process in processes:

@@ -7,7 +7,8 @@ going stale (estimated from the profile, flagged, resumed); a rail configured bu
 (stale, estimated, metered once it speaks); the pose missing from tf (feedback used) and lost mid-task
 (pecc_delta holds its pair until it is back); the DWA server absent at start, gone mid-run
 and back (retries, never crashes, diagnostics say so, the cap is re-applied); cpufreq writes refused
-(logged once, speed-only, and what was changed is still restored).
+(logged once, speed-only, and what was changed is still restored); the cpufreq tree read-only, then
+writable again (frequency control back within two control periods, the diagnostic OK and saying so).
 """
 import errno
 import math
@@ -412,6 +413,44 @@ class TestActuatorFaults(unittest.TestCase):
         self.assertEqual(node.wait(15.0), 0, node.output())
         self.assertEqual(fx.policy_files(self.cpu_root, 'scaling_governor'), ['schedutil'] * 4)
         self.assertEqual(fx.ledger(self.tmp)[-1]['outcome'], 'shutdown')
+
+    def test_cpufreq_read_only_then_writable_gives_frequency_control_back(self):
+        control_rate_hz = 2.0  # two periods (1 s) well above the graph's own delays on a loaded machine
+        self.processes.append(fx.start_dwa_standin())
+        node, move_base = self.start_world(mode='fixed', fixed_f_hz=0.0, fixed_s_max_mps=1.0,
+                                           control_rate_hz=control_rate_hz)
+        found = fx.policy_files(self.cpu_root, 'scaling_setspeed')
+        read_only = fx.ReadOnly(self.cpu_root)
+        read_only.set()  # the tree remounted read-only, as a sysfs briefly busy or a udev rule not there yet
+        move_base.send_goal('c2')
+        fx.wait_for(lambda: self.observer.rosout_lines(containing='task c2: Decision('), 5.0, 'the c2 decision')
+        fx.wait_for(lambda: self.observer.status.actuator_error, 3.0, 'actuator_error')
+        level, message, values = fx.wait_for(
+            lambda: self.observer.diagnostic('Frequency actuator')
+            and self.observer.diagnostic('Frequency actuator')[0] == 2
+            and self.observer.diagnostic('Frequency actuator'), 5.0, 'the Frequency actuator ERROR')
+        self.assertIn('Read-only file system', message)
+        self.assertIn('speed-only', message)
+        self.assertEqual(fx.policy_files(self.cpu_root, 'scaling_setspeed'), found)
+        f_hz = self.observer.status.f_hz
+        read_only.clear()
+        fx.wait_for(lambda: fx.policy_files(self.cpu_root, 'scaling_setspeed') == [fx.khz(f_hz)] * 4,
+                    2.0 / control_rate_hz, 'frequency control back within two control periods')
+        fx.wait_for(lambda: not self.observer.status.actuator_error, 2.0 / control_rate_hz, 'actuator_error cleared')
+        level, message, values = fx.wait_for(
+            lambda: self.observer.diagnostic('Frequency actuator')
+            and self.observer.diagnostic('Frequency actuator')[0] == 0
+            and self.observer.diagnostic('Frequency actuator'), 5.0, 'the Frequency actuator OK again')
+        self.assertIn('%.4g GHz applied' % (f_hz / 1e9), message)
+        self.assertIn('recovered after', message)
+        self.assertIn('Read-only file system', message)
+        self.assertEqual(values['faults'], '1')
+        errors = self.observer.rosout_lines(level=ERROR_LEVEL_ROSOUT, containing='frequency control is off')
+        self.assertEqual(len(errors), 1, errors)
+        self.assertEqual(len(self.observer.rosout_lines(containing='frequency control resumed')), 1)
+        node.signal(signal.SIGINT)
+        self.assertEqual(node.wait(15.0), 0, node.output())
+        self.assertEqual(fx.policy_files(self.cpu_root, 'scaling_governor'), ['schedutil'] * 4)
 
 
 if __name__ == '__main__':

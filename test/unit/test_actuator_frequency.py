@@ -80,26 +80,62 @@ def test_restore_without_a_write_writes_nothing(cpu_root, monkeypatch):
     assert calls == []
 
 
-@pytest.mark.parametrize('error_number, hint', [(errno.EACCES, 'needs root'), (errno.EIO, '')])
-def test_a_refused_write_is_logged_once_then_frequency_control_stays_off(cpu_root, monkeypatch, caplog,
-                                                                         error_number, hint):
+@pytest.mark.parametrize('error_number, hint', [(errno.EACCES, 'needs root'), (errno.EIO, ''), (errno.EROFS, '')])
+def test_a_refused_write_is_logged_once_then_speed_only_until_a_retry_succeeds(cpu_root, monkeypatch, caplog,
+                                                                               error_number, hint):
     actuator = started(make_frequency_backend('cpufreq', cpu_root))
     refuse_writes(monkeypatch, os.path.join('policy4', 'scaling_setspeed'), error_number)
-    with caplog.at_level(logging.ERROR, logger='pecc_ros1.actuators.frequency'):
+    with caplog.at_level(logging.INFO, logger='pecc_ros1.actuators.frequency'):
         for f_hz in (2265600000.0, 1574400000.0, 1113600000.0):
             actuator.request(f_hz)
             assert actuator.wait_idle(2.0)
-    # Only the errors: another test may have left the pecc_ros1 loggers at INFO (start-up lines).
-    errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
-    assert len(errors) == 1, errors
-    assert 'policy4/scaling_setspeed' in errors[0] and os.strerror(error_number) in errors[0]
-    assert hint in errors[0] and 'speed cap only' in errors[0]
-    assert actuator.failed and not actuator.enabled
-    assert files(cpu_root, 'scaling_setspeed')[:2] == ['2265600'] * 2, 'no write after the failure'
-    # policy0, 2 and 4 were switched to userspace before the refusal: restoring still puts them back.
-    monkeypatch.undo()
+            actuator.retry()  # what each control period does while the write fails
+            assert actuator.wait_idle(2.0)
+        # Only the errors: another test may have left the pecc_ros1 loggers at INFO (start-up lines).
+        errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+        assert len(errors) == 1, errors
+        assert 'policy4/scaling_setspeed' in errors[0] and os.strerror(error_number) in errors[0]
+        assert hint in errors[0] and 'speed cap only' in errors[0]
+        assert actuator.failed and actuator.enabled and actuator.state()['faults'] == 1
+        assert files(cpu_root, 'scaling_setspeed')[:2] == ['1113600'] * 2, 'the newest target is the one tried'
+        monkeypatch.undo()  # the fault clears: the next retry takes the target
+        actuator.retry()
+        assert actuator.wait_idle(2.0)
+    assert not actuator.failed and actuator.state()['error'] is None
+    assert files(cpu_root, 'scaling_setspeed') == ['1113600'] * 4
+    recovery = actuator.state()['last_recovery']
+    assert recovery.startswith('recovered after ') and os.strerror(error_number) in recovery
+    resumed = [r.getMessage() for r in caplog.records if 'frequency control resumed' in r.getMessage()]
+    assert len(resumed) == 1 and '1.114 GHz applied' in resumed[0], resumed
+    actuator.retry()  # nothing to retry: nothing written
+    assert actuator.wait_idle(2.0) and actuator.state()['writes'] == 1
     assert actuator.shutdown(2.0)
     assert files(cpu_root, 'scaling_governor') == ['schedutil'] * 4
+
+
+def test_a_retry_never_overtakes_a_newer_request(cpu_root, monkeypatch):
+    actuator = started(make_frequency_backend('cpufreq', cpu_root))
+    refuse_writes(monkeypatch, 'scaling_setspeed', errno.EROFS)
+    actuator.request(2265600000.0)
+    assert actuator.wait_idle(2.0) and actuator.failed
+    monkeypatch.undo()
+    actuator.request(1113600000.0)  # a new decision, then the period's retry of the failed 2.27 GHz
+    actuator.retry()
+    assert actuator.wait_idle(2.0)
+    assert files(cpu_root, 'scaling_setspeed') == ['1113600'] * 4 and not actuator.failed
+
+
+def test_a_failed_restore_is_retried_until_it_is_done(cpu_root, monkeypatch):
+    actuator = started(make_frequency_backend('cpufreq', cpu_root))
+    actuator.request(1574400000.0)
+    assert actuator.wait_idle(2.0)
+    refuse_writes(monkeypatch, 'scaling_governor', errno.EROFS)
+    actuator.request_restore()
+    assert actuator.wait_idle(2.0) and actuator.failed and 'cannot restore' in actuator.state()['error']
+    monkeypatch.undo()
+    actuator.retry()
+    assert actuator.wait_idle(2.0) and not actuator.failed
+    assert files(cpu_root, 'scaling_governor') == ['schedutil'] * 4 and actuator.state()['restores'] == 1
 
 
 def test_an_unreadable_tree_at_start_disables_writes(cpu_root, monkeypatch, caplog):

@@ -170,15 +170,18 @@ class PeccDiagnostics(object):
 
     def diagnose_frequency(self, stat):
         state = self.node.frequency.state()
+        recovered = '; %s' % state['last_recovery'] if state['last_recovery'] else ''
         if state['error']:
-            stat.summary(ERROR, '%s (speed-only control)' % state['error'])
+            retried = ', the write tried again every control period' if self.node.frequency.enabled else ''
+            stat.summary(ERROR, '%s (speed-only control%s)' % (state['error'], retried))
         elif state['backend'] == 'none':
             stat.summary(OK, 'backend none: frequencies are decided and published only')
         elif state['applied_f_hz'] is not None:
-            stat.summary(OK, '%s applied (%s)%s' % (_applied(state), state['backend'], _running(state)))
+            stat.summary(OK, '%s applied (%s)%s%s' % (_applied(state), state['backend'], _running(state), recovered))
         else:
-            stat.summary(OK, 'settings found at start in force (%s)%s' % (state['backend'], _running(state)))
-        for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores'):
+            stat.summary(OK, 'settings found at start in force (%s)%s%s' % (state['backend'], _running(state),
+                                                                           recovered))
+        for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores', 'faults'):
             stat.add(key, state[key])
         for key, value in sorted(state.get('backend_fields', {}).items()):
             stat.add(key, value)

@@ -502,6 +502,7 @@ class PeccNode(object):
             decision = self.controller.tick(now_s)
             if decision is not None:
                 self._actuate(decision)
+            self.frequency.retry()  # a write that failed, again: a fault that cleared ends within a period
             self.controller.report_actuator_error(self.speed.failing or self.frequency.failed)
         if decision is not None:
             self.publish_status()

@@ -268,7 +268,7 @@ class RosSweepBackend(object):
         self.frequency_actuator.request(f_hz)
         self.speed_actuator.request_cap(s_max_mps)
         if not self.frequency_actuator.wait_idle(self.actuator_timeout_s) or self.frequency_actuator.failed:
-            reason = self.frequency_actuator.disabled_reason or 'no answer within %.0f s' % self.actuator_timeout_s
+            reason = self.frequency_actuator.error or 'no answer within %.0f s' % self.actuator_timeout_s
             raise BackendError('cannot set the CPU frequency %.4g GHz: %s' % (f_hz / 1e9, reason))
         applied_f_hz = self.frequency_actuator.applied_f_hz
         if applied_f_hz is None or abs(applied_f_hz - f_hz) > F_MATCH_TOLERANCE_HZ:
