@@ -42,18 +42,19 @@ class TaskLedger(object):
 
     def write_pending(self):
         # type: () -> bool
-        """Write the records kept from failed writes; True when all are on disk."""
+        """Write the records kept from failed writes, in order; True when all are on disk."""
         try:
             directory = os.path.dirname(os.path.abspath(self.path))
             if not os.path.isdir(directory):
                 os.makedirs(directory)
-            with io.open(self.path, 'a', encoding='utf-8') as stream:
+            fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+            try:
                 while self.pending:
-                    stream.write(json.dumps(self.pending[0], sort_keys=True, allow_nan=False) + u'\n')
-                    stream.flush()
-                    os.fsync(stream.fileno())
+                    _append_line(fd, json.dumps(self.pending[0], sort_keys=True, allow_nan=False))
                     self.pending.pop(0)
                     self.written += 1
+            finally:
+                os.close(fd)
         except (IOError, OSError) as error:
             self.last_error = '%s' % (error.strerror or error)
             LOG.error('ledger %s: cannot write (%s); %d record(s) kept in memory for the next try',
@@ -63,11 +64,31 @@ class TaskLedger(object):
         return True
 
 
+def _append_line(fd, text):
+    # type: (int, str) -> None
+    """One record's line, fsynced; a write or fsync that fails is cut off again (as far as the disk lets),
+    so the record kept for the next try is neither in the file twice nor a fragment glued to the next."""
+    data = (text + u'\n').encode('utf-8')
+    size = os.fstat(fd).st_size
+    try:
+        done = 0
+        while done < len(data):
+            done += os.write(fd, data[done:])
+        os.fsync(fd)
+    except OSError:
+        try:
+            os.ftruncate(fd, size)
+        except OSError:
+            pass  # the disk refuses even that: read_ledger sets a cut last line aside
+        raise
+
+
 class LedgerWriter(object):
     """A TaskLedger written by a thread of its own: append() only queues (at most max_queued records
     not yet on disk, those the thread is writing or retrying included; beyond, the record is refused and
-    counted), the thread writes, and retries every retry_s after a failure. state() says what is pending
-    and why; close() hands what is left to a fallback file."""
+    counted), the thread writes, and after a failure tries again at the next record or after retry_s,
+    whichever comes first (a disk that came back takes what was kept at once). state() says what is
+    pending and why; close() hands what is left to a fallback file."""
 
     def __init__(self, path, max_queued=1000, retry_s=5.0, stuck_after_s=2.0):
         # type: (str, int, float, float) -> None
@@ -82,6 +103,7 @@ class LedgerWriter(object):
         self._stopping = False
         self.refused = 0
         self.last_error = None  # type: Optional[str]
+        self._failing_since_s = None  # type: Optional[float]  # monotonic: the first failed write of a fault
         self._thread = threading.Thread(target=self._run, name='pecc-ledger')
         self._thread.daemon = True
         self._thread.start()
@@ -163,14 +185,22 @@ class LedgerWriter(object):
                 if self._stopping and not ok:
                     return  # close() takes over what is left
             if not ok:
-                with self._cv:
-                    self._cv.wait_for(lambda: self._stopping, self.retry_s)
+                with self._cv:  # a new record tries at once: the disk may be back
+                    self._cv.wait_for(lambda: self._stopping or self._queue, self.retry_s)
 
     def _write(self):
         # type: () -> bool
+        written = self.ledger.written
         ok = self.ledger.write_pending()
         with self._cv:
+            error = self.last_error  # the fault this write may end
             self.last_error = None if ok else self.ledger.last_error
+            if not ok and error is None:
+                self._failing_since_s = time.monotonic()
+            failed_s = time.monotonic() - (self._failing_since_s or time.monotonic())
+        if ok and error is not None:
+            LOG.info('ledger %s: written again after %.1f s of failed writes (%s): %d record(s) kept in memory '
+                     'are on disk now, in task order', self.path, failed_s, error, self.ledger.written - written)
         return ok
 
 

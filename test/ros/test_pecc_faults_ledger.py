@@ -5,7 +5,8 @@ A directory as ~ledger_path stops the node at start, saying so. Garbage lines in
 moved to .bad at start and the ledger reads again. A ledger that blocks (a FIFO in its place, as a hung
 disk) never holds the node: ~status goes on, ledger_error and /diagnostics ERROR "ledger not written: N
 task(s) pending" say it, and SIGINT ends the node in time with every task in the fallback file beside
-ROS_HOME's log, whose path the log names.
+ROS_HOME's log, whose path the log names. A ledger read-only for 2 s loses nothing: what was kept in
+memory goes to disk with the next record (within 1 s of it), or at the retry, in task order, once each.
 """
 import os
 import signal
@@ -23,6 +24,7 @@ import pecc_fixtures as fx
 from pecc_ros1.ledger import read_ledger
 
 FALLBACK = os.path.join(rospkg.get_log_dir(), 'pecc_ledger_unwritten.jsonl')
+LEDGER_RETRY_S = 5.0  # LedgerWriter's retry_s, as pecc_node makes it
 
 
 class TestLedgerFaults(unittest.TestCase):
@@ -48,10 +50,10 @@ class TestLedgerFaults(unittest.TestCase):
         self.assertNotEqual(code, 0, output)
         self.assertIn('pecc_node cannot start: ~ledger_path %s: is a directory' % self.ledger_path, output)
 
-    def start_world(self):
+    def start_world(self, **params):
         self.processes.append(fx.start_dwa_standin())
         node = fx.start_pecc_node(fx.node_params(self.tmp, pose_source='feedback', mode='fixed', fixed_f_hz=0.0,
-                                                 fixed_s_max_mps=1.0))
+                                                 fixed_s_max_mps=1.0, ledger_path=self.ledger_path, **params))
         self.processes.insert(0, node)
         self.parts = [fx.RailPublisher(), fx.PosePublisher(), fx.FakeMoveBase()]
         return node, self.parts[2]
@@ -92,6 +94,48 @@ class TestLedgerFaults(unittest.TestCase):
         self.assertIn(FALLBACK, node.output())
         saved = read_ledger(FALLBACK)
         self.assertEqual([(r['task_id'], r['outcome']) for r in saved], [('l2', 'succeeded'), ('l3', 'shutdown')])
+
+    def ledger_ids(self):
+        return [r['task_id'] for r in read_ledger(self.ledger_path)] if os.path.exists(self.ledger_path) else []
+
+    def test_a_ledger_read_only_for_2_s_takes_the_kept_records_at_the_next_one_or_the_retry(self):
+        directory = os.path.join(self.tmp, 'ledger_dir')
+        os.mkdir(directory)
+        self.ledger_path = os.path.join(directory, 'ledger.jsonl')
+        node, move_base = self.start_world()
+        self.run_task(move_base, 'k1')
+        fx.wait_for(lambda: self.ledger_ids() == ['k1'], 5.0, 'k1 in the ledger')
+        read_only = fx.ReadOnly(directory)
+        read_only.set()  # the ledger's disk remounted read-only
+        started = time.monotonic()
+        self.run_task(move_base, 'k2')
+        fx.wait_for(lambda: self.observer.status.ledger_error, 5.0, 'ledger_error')
+        self.run_task(move_base, 'k3')
+        time.sleep(max(0.0, 2.0 - (time.monotonic() - started)))  # the fault lasts 2 s
+        self.assertEqual(self.ledger_ids(), ['k1'])
+        read_only.clear()
+        self.run_task(move_base, 'k4')  # the next record: everything kept goes with it, at once
+        fx.wait_for(lambda: self.ledger_ids() == ['k1', 'k2', 'k3', 'k4'], 1.0, 'k2, k3 and k4 on disk')
+        last = read_ledger(self.ledger_path)[-1]
+        # Within 1 s of the record (its end stamp, wall time here), not at the 5 s retry: the file says when.
+        self.assertLess(os.stat(self.ledger_path).st_mtime - last['end_stamp_s'], 1.0)
+        fx.wait_for(lambda: not self.observer.status.ledger_error, 5.0, 'ledger_error cleared')
+        self.assertTrue(self.observer.rosout_lines(containing='3 record(s) kept in memory are on disk now'))
+        # No next record: the retry takes what was kept, LEDGER_RETRY_S after the failed write.
+        read_only.set()
+        self.run_task(move_base, 'k5')
+        fx.wait_for(lambda: self.observer.status.ledger_error, 5.0, 'ledger_error again')
+        read_only.clear()
+        fx.wait_for(lambda: self.ledger_ids() == ['k1', 'k2', 'k3', 'k4', 'k5'], LEDGER_RETRY_S + 1.0, 'k5 on disk')
+        last = read_ledger(self.ledger_path)[-1]
+        self.assertLess(os.stat(self.ledger_path).st_mtime - last['end_stamp_s'], LEDGER_RETRY_S + 1.0)
+        level, message, values = fx.wait_for(
+            lambda: self.observer.diagnostic('Ledger') and self.observer.diagnostic('Ledger')[0] == 0
+            and self.observer.diagnostic('Ledger'), 5.0, 'the Ledger OK again')
+        self.assertIn('5 task(s) written', message)
+        node.signal(signal.SIGINT)
+        self.assertIsNotNone(node.wait(20.0))
+        self.assertEqual(self.ledger_ids(), ['k1', 'k2', 'k3', 'k4', 'k5'], 'none written twice')
 
 
 if __name__ == '__main__':

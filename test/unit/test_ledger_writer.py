@@ -2,6 +2,7 @@
 caller, the failure is visible in state(), and close() saves what is left to a fallback file; the start
 checks (ledger_path_problem) and the garbage lines set aside (set_aside_bad_ledger_lines)."""
 import json
+import logging
 import os
 import threading
 import time
@@ -63,6 +64,35 @@ def test_a_failing_ledger_says_why_and_retries(tmp_path):
     wait_until(lambda: writer.state()['written'] == 1 and not writer.state()['failing'])
     assert writer.close(1.0, str(tmp_path / 'fallback.jsonl')) is None
     assert [r['task_id'] for r in read_ledger(path)] == ['a']
+
+
+def test_the_next_record_writes_what_was_kept_at_once(tmp_path, caplog):
+    path = str(tmp_path / 'ledger.jsonl')
+    os.mkdir(path)  # every open() fails
+    writer = LedgerWriter(path, retry_s=60.0)  # no retry within the test: only the next record can write
+    writer.append({'task_id': 'a'})
+    writer.append({'task_id': 'b'})
+    wait_until(lambda: writer.state()['failing'] and writer.state()['pending'] == 2)
+    os.rmdir(path)  # the disk is back
+    with caplog.at_level(logging.INFO, logger='pecc_ros1.ledger'):
+        assert writer.append({'task_id': 'c'})
+        wait_until(lambda: writer.state()['written'] == 3 and not writer.state()['failing'], timeout_s=1.0)
+    assert [r['task_id'] for r in read_ledger(path)] == ['a', 'b', 'c']
+    assert any('written again after' in r.getMessage() and '3 record(s)' in r.getMessage() for r in caplog.records)
+    assert writer.close(1.0, str(tmp_path / 'fallback.jsonl')) is None
+
+
+def test_a_write_the_disk_fails_midway_is_taken_back_not_kept_twice(tmp_path, monkeypatch):
+    path = str(tmp_path / 'ledger.jsonl')
+    ledger = TaskLedger(path)
+    assert ledger.append({'task_id': 'a'})
+    real_fsync = os.fsync
+    monkeypatch.setattr(os, 'fsync', lambda fd: (_ for _ in ()).throw(OSError(5, 'Input/output error')))
+    assert not ledger.append({'task_id': 'b'})  # b's line was written, its fsync failed: cut off again
+    assert [r['task_id'] for r in read_ledger(path)] == ['a'] and len(ledger.pending) == 1
+    monkeypatch.setattr(os, 'fsync', real_fsync)
+    assert ledger.append({'task_id': 'c'})
+    assert [r['task_id'] for r in read_ledger(path)] == ['a', 'b', 'c']
 
 
 def test_a_full_queue_refuses_and_counts(tmp_path):
