@@ -22,6 +22,7 @@ base_frame: base_link
 pose_source: auto                      # tf | feedback | auto (tf when it works, else feedback base_position)
 pose_timeout_s: 3.0                    # s: an older pose counts as none (d_r unknown, the pair is held)
 max_power_w: 2000.0                    # samples above this are absurd: dropped and counted [W]
+max_budget_j: 1.0e8                    # a larger budget on ~budget / ~set_budget is refused [J]
 speed_limit_topic: /latency_monitor/speed_cap_mps  # the RD guard's limit (std_msgs/Float64, +inf = released); '' = none
 
 # --- actuators

@@ -27,6 +27,9 @@ from pecc_ros1.route import OdometerFromPoses, PlanTracker
 LOG = logging.getLogger(__name__)
 
 OUTCOMES = ('succeeded', 'aborted', 'preempted', 'cancelled', 'rejected', 'shutdown', 'lost')
+# The largest budget taken (pecc_node's ~max_budget_j): 1e8 J, 28 kWh, is past any ground robot's pack,
+# and the tunable `budget`'s own range ends there too.
+DEFAULT_MAX_BUDGET_J = 1e8
 
 
 class Task(object):
@@ -47,11 +50,15 @@ class Task(object):
 
 class TaskController(object):
     def __init__(self, profile, settings, rail_names, default_budget_j=3000.0, stale_after_s=1.0,
-                 ledger_path=None, max_power_w=2000.0, first_sample_grace_s=0.0, ledger=None):
-        # type: (Profile, Settings, Iterable[str], float, float, Optional[str], float, float, Any) -> None
+                 ledger_path=None, max_power_w=2000.0, first_sample_grace_s=0.0, ledger=None,
+                 max_budget_j=DEFAULT_MAX_BUDGET_J):
+        # type: (Profile, Settings, Iterable[str], float, float, Optional[str], float, float, Any, float) -> None
         self.profile = profile
         self.settings = settings
         self.default_budget_j = float(default_budget_j)
+        self.max_budget_j = float(max_budget_j)
+        # The cheapest metre the profile knows: a budget below the first metre's cost means nothing.
+        self.least_j_per_m = float(profile.pair_j_per_m.min())
         names = list(rail_names)
         self.meter = EnergyMeter([name for name in names if not is_regeneration_rail(name)],
                                  stale_after_s=stale_after_s, max_power_w=max_power_w,
@@ -115,12 +122,51 @@ class TaskController(object):
         # type: () -> bool
         return self.task is not None
 
+    def budget_refusal(self, budget_j):
+        # type: (float) -> Optional[str]
+        """Why budget_j cannot be a task's budget (None: it can)."""
+        if not (math.isfinite(budget_j) and budget_j > 0.0):
+            return 'it must be a finite positive number of joules'
+        if budget_j > self.max_budget_j:
+            return 'above the largest budget taken, max_budget_j %g J' % self.max_budget_j
+        return None
+
+    def first_metre_j(self):
+        # type: () -> float
+        """What the task's first metre (its whole plan, when shorter) costs at the most efficient pair [J]."""
+        length_m = 1.0
+        if self.task is not None and self.task.initial_plan_length_m is not None:
+            length_m = min(length_m, self.task.initial_plan_length_m)
+        return self.least_j_per_m * length_m
+
+    def budget_too_small(self, budget_j):
+        # type: (float) -> Optional[str]
+        """Why budget_j cannot pay for the task at all (None: it may): below its first metre's cost."""
+        first_metre_j = self.first_metre_j()
+        if budget_j >= first_metre_j:
+            return None
+        return 'below the %.4g J the first metre costs at the most efficient pair' % first_metre_j
+
+    def budget_shortfall(self, forecast_ebu):
+        # type: (float) -> Optional[str]
+        """Why the task in progress's budget will not hold (None: it may): too small for its first metre,
+        or the forecast EBU (status()'s) above 1, an infinite one included."""
+        if self.task is None:
+            return None
+        too_small = self.budget_too_small(self.task.budget_j)
+        if too_small is not None:
+            return 'E_b %s J is %s' % (format_joules(self.task.budget_j), too_small)
+        if forecast_ebu > 1.0:
+            return 'forecast EBU %.3f, the budget will not hold' % forecast_ebu
+        return None
+
     def set_budget(self, budget_j, now_s):
         # type: (float, float) -> bool
-        """The budget of the task in progress, or of the next one; False for a budget that is not a
-        finite positive number (ignored)."""
-        if not (math.isfinite(budget_j) and budget_j > 0.0):
-            LOG.error('budget %r J ignored: it must be a finite positive number of joules', budget_j)
+        """The budget of the task in progress, or of the next one; False for a budget budget_refusal()
+        refuses (logged, ignored)."""
+        refusal = self.budget_refusal(budget_j)
+        if refusal is not None:
+            LOG.error('budget %r J refused: %s', budget_j, refusal)
             return False
         if self.task is None:
             self.pending_budget_j = float(budget_j)
@@ -146,7 +192,7 @@ class TaskController(object):
             self.task.initial_plan_length_m = self.plan.plan_length_m
         self.calibration.start(self.meter.energy_j, self.odometer.travelled_m)
         self.policy = make_policy(self.profile, self.settings, self.power_ratio_prior)
-        LOG.info('task %s started: budget %.1f J, mode %s', task_id, budget_j, self.settings.mode)
+        LOG.info('task %s started: budget %s J, mode %s', task_id, format_joules(budget_j), self.settings.mode)
 
     def end_task(self, now_s, outcome):
         # type: (float, str) -> Optional[Dict]
@@ -177,11 +223,20 @@ class TaskController(object):
             else:
                 self.policy.settings = settings
 
+    def check_default_budget(self, budget_j):
+        # type: (float) -> None
+        """ValueError unless budget_j can be the default E_b: finite, >= 0 (0: an empty budget), at most
+        max_budget_j."""
+        if not (math.isfinite(budget_j) and budget_j >= 0.0):
+            raise ValueError('default budget %r J: must be a finite non-negative number of joules' % (budget_j,))
+        if budget_j > self.max_budget_j:
+            raise ValueError('default budget %r J: above the largest budget taken, max_budget_j %g J'
+                             % (budget_j, self.max_budget_j))
+
     def set_default_budget(self, budget_j):
         # type: (float) -> None
         """E_b of the tasks that receive no budget of their own (from the next task start)."""
-        if not (math.isfinite(budget_j) and budget_j >= 0.0):
-            raise ValueError('default budget %r J: must be a finite non-negative number of joules' % (budget_j,))
+        self.check_default_budget(budget_j)
         self.default_budget_j = float(budget_j)
 
     def set_stale_after(self, stale_after_s):
@@ -310,7 +365,7 @@ class TaskController(object):
             'rd_infeasible': latest is not None and not latest.rd_feasible,
             # The forecast's word, not the decision's: pecc_cal plans with a detour reserve, so its decision
             # can need epsilon > 0 while the forecast holds (that is reserve_needed).
-            'budget_insufficient': math.isfinite(forecast_ebu) and forecast_ebu > 1.0,
+            'budget_insufficient': self.budget_shortfall(forecast_ebu) is not None,
             'reserve_needed': latest is not None and not latest.budget_feasible,
             'sensor_stale': bool(self.meter.stale_rails()),
             'actuator_error': self.actuator_error,
@@ -359,3 +414,9 @@ class TaskController(object):
             record['regen_energy_j'] = self.regen_meter.energy_j - task.start_regen_j
             record['regen_rails'] = self.regen_meter.counters()
         return record
+
+
+def format_joules(energy_j):
+    # type: (float) -> str
+    """'1500.0', or '1e-09' for what %.1f would print as 0.0 (a budget's log line must not say 0 J)."""
+    return '%.1f' % energy_j if abs(energy_j) >= 0.05 or energy_j == 0.0 else '%.4g' % energy_j

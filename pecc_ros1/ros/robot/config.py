@@ -15,6 +15,7 @@ import rospkg
 import rospy
 
 from pecc_ros1.battery import BUDGET_SOURCES
+from pecc_ros1.controller import DEFAULT_MAX_BUDGET_J
 from pecc_ros1.ledger_file import ledger_path_problem
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.table import TableError, profile_from_models
@@ -66,6 +67,7 @@ class PeccConfig(object):
         self.move_base_timeout_s = 5.0  # move_base's status silent this long during a task: it is gone
         self.state_path = ''  # what the actuators found, kept until restored (actuators.state); '' = none
         self.cal_margin = 0.0
+        self.max_budget_j = DEFAULT_MAX_BUDGET_J  # a larger budget on ~budget / ~set_budget is refused
         # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
         self.make_plan_service = '/move_base/make_plan'
         self.make_plan_timeout_s = 2.0
@@ -150,6 +152,7 @@ def _read_loop_parameters(config):
     config.solver = params.get('solver', 'exact', check_choice, choices=SOLVERS)
     config.cal_margin = params.get('cal_margin', 0.0, check_in_range, low=0.0, high=1.0, high_open=True,
                                    meaning='a fraction of the budget')
+    config.max_budget_j = params.get('max_budget_j', DEFAULT_MAX_BUDGET_J, check_positive)
 
 
 def _read_fleet_parameters(config):

@@ -196,14 +196,15 @@ class PeccDiagnostics(object):
         with node.lock:
             node.drain_rails()
             status = node.controller.status(rospy.get_time())
+            shortfall = node.controller.budget_shortfall(status['forecast_ebu'])
         ebu = status['forecast_ebu']
         reserve = ''
         if status['reserve_needed']:
             reserve = '; the decision needed %.3f J/m beyond its planning budget per metre' % status['epsilon_j_per_m']
         if not status['task_active']:
             stat.summary(OK, 'no task')
-        elif status['budget_insufficient']:
-            stat.summary(WARN, 'budget insufficient: forecast EBU %.3f, the budget will not hold%s' % (ebu, reserve))
+        elif shortfall is not None:
+            stat.summary(WARN, 'budget insufficient: %s%s' % (shortfall, reserve))
         elif status['rd_infeasible']:
             stat.summary(WARN, 'no pair meets rd_des: the smallest-RD pair is used')
         elif math.isfinite(ebu):

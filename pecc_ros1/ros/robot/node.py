@@ -38,7 +38,7 @@ from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendErr
 from pecc_ros1.actuators.speed import SpeedActuator
 from pecc_ros1.actuators.state import StateFile, cpu_section, cpu_snapshot, dwa_section, dwa_values
 from pecc_ros1.cfg import PECCConfig
-from pecc_ros1.controller import TaskController
+from pecc_ros1.controller import TaskController, format_joules
 from pecc_ros1.goal_tracker import END, START, STATUS_NAMES, GoalTracker
 from pecc_ros1.hardware import platform
 from pecc_ros1.hardware.rail_sets import is_regeneration_rail
@@ -122,7 +122,8 @@ class PeccNode(object):
         self.ledger = self._open_ledger(config.ledger_path) if config.ledger_path else None
         self.controller = TaskController(self.profile, Settings(), [rail.name for rail in config.rails],
                                          ledger=self.ledger, max_power_w=config.max_power_w,
-                                         first_sample_grace_s=config.rail_first_sample_grace_s)
+                                         first_sample_grace_s=config.rail_first_sample_grace_s,
+                                         max_budget_j=config.max_budget_j)
         self.battery = BatterySource(self, config)
         self.restore_at_task_end = False
         self.tracker = GoalTracker()
@@ -430,20 +431,32 @@ class PeccNode(object):
                            event.goal_id, received_s - sent_s)
 
     def _on_budget(self, msg):
-        with self.lock:
-            accepted = self.controller.set_budget(msg.data, rospy.get_time())
-        if accepted:
-            rospy.loginfo('budget %.1f J for %s', msg.data, self._budget_target())
+        self._take_budget(msg.data)
 
     def _on_set_budget(self, request):
+        accepted, message = self._take_budget(request.budget_j)
+        if accepted:
+            self.publish_status()
+        return SetBudgetResponse(accepted, message)
+
+    def _take_budget(self, budget_j):
+        # type: (float) -> Tuple[bool, str]
+        """A budget from ~budget or ~set_budget: (taken, what was done), said in one line: refused (an
+        error, by the controller), taken, or taken but too small to pay for anything (a warning)."""
         with self.lock:
-            accepted = self.controller.set_budget(request.budget_j, rospy.get_time())
+            refusal = self.controller.budget_refusal(budget_j)
+            accepted = self.controller.set_budget(budget_j, rospy.get_time())
             target = self._budget_target()
+            too_small = self.controller.budget_too_small(budget_j) if accepted else None
         if not accepted:
-            return SetBudgetResponse(False, 'budget %r J refused: it must be a finite positive number of joules'
-                                     % request.budget_j)
-        self.publish_status()
-        return SetBudgetResponse(True, 'budget %.1f J set for %s' % (request.budget_j, target))
+            return False, 'budget %r J refused: %s' % (budget_j, refusal)
+        message = 'budget %s J for %s' % (format_joules(budget_j), target)
+        if too_small is None:
+            rospy.loginfo(message)
+            return True, message
+        message += ': %s; flagged budget_insufficient' % too_small
+        rospy.logwarn(message)
+        return True, message
 
     def _budget_target(self):
         task = self.controller.task
@@ -457,6 +470,7 @@ class PeccNode(object):
         with self.lock:
             try:
                 check_reconfigure(config)
+                self.controller.check_default_budget(float(config['budget']))
                 settings = settings_from_config(config, solver=self.config.solver, cal_margin=self.config.cal_margin)
             except ValueError as error:
                 if self._accepted_config is None:  # a bad initial value (the launch YAML): refuse to start
