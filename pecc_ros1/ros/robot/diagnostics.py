@@ -170,15 +170,18 @@ class PeccDiagnostics(object):
 
     def diagnose_frequency(self, stat):
         state = self.node.frequency.state()
+        recovered = '; %s' % state['last_recovery'] if state['last_recovery'] else ''
         if state['error']:
-            stat.summary(ERROR, '%s (speed-only control)' % state['error'])
+            retried = ', the write tried again every control period' if self.node.frequency.enabled else ''
+            stat.summary(ERROR, '%s (speed-only control%s)' % (state['error'], retried))
         elif state['backend'] == 'none':
             stat.summary(OK, 'backend none: frequencies are decided and published only')
         elif state['applied_f_hz'] is not None:
-            stat.summary(OK, '%s applied (%s)%s' % (_applied(state), state['backend'], _running(state)))
+            stat.summary(OK, '%s applied (%s)%s%s' % (_applied(state), state['backend'], _running(state), recovered))
         else:
-            stat.summary(OK, 'settings found at start in force (%s)%s' % (state['backend'], _running(state)))
-        for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores'):
+            stat.summary(OK, 'settings found at start in force (%s)%s%s' % (state['backend'], _running(state),
+                                                                           recovered))
+        for key in ('backend', 'requested_f_hz', 'applied_f_hz', 'writes', 'restores', 'faults'):
             stat.add(key, state[key])
         for key, value in sorted(state.get('backend_fields', {}).items()):
             stat.add(key, value)
@@ -193,14 +196,15 @@ class PeccDiagnostics(object):
         with node.lock:
             node.drain_rails()
             status = node.controller.status(rospy.get_time())
+            shortfall = node.controller.budget_shortfall(status['forecast_ebu'])
         ebu = status['forecast_ebu']
         reserve = ''
         if status['reserve_needed']:
             reserve = '; the decision needed %.3f J/m beyond its planning budget per metre' % status['epsilon_j_per_m']
         if not status['task_active']:
             stat.summary(OK, 'no task')
-        elif status['budget_insufficient']:
-            stat.summary(WARN, 'budget insufficient: forecast EBU %.3f, the budget will not hold%s' % (ebu, reserve))
+        elif shortfall is not None:
+            stat.summary(WARN, 'budget insufficient: %s%s' % (shortfall, reserve))
         elif status['rd_infeasible']:
             stat.summary(WARN, 'no pair meets rd_des: the smallest-RD pair is used')
         elif math.isfinite(ebu):
