@@ -5,8 +5,6 @@ drive with its watchdog and the same rails (pecc_ros1.sim.drive), the same e2e l
 power of (f, s_max) (pecc_ros1.sim.compute). What differs is who decides the motion: a command
 (forward speed, yaw rate) received at t takes effect at t + L(f, s_max), the e2e latency the model gives
 for the CPU frequency and the local planner's speed cap at that moment, so a slow CPU still reacts late.
-Each command that took effect is kept in applied (the caller drains it): where the e2e chain of a real
-robot ends, at the motors.
 The forward speed follows the drive's ramps; the yaw rate follows the command at once. The pose is a
 unicycle integrated in steps of at most MAX_STEP_S. A round footprint that would enter a wall or an
 obstacle of the world stops the robot where it is (a bumper: bumps counts them); turning in place is
@@ -14,7 +12,7 @@ never blocked. Backward commands are not driven (the drive runs forward only).
 """
 import collections
 import math
-from typing import Deque, Dict, List, Optional, Tuple
+from typing import Deque, Dict, Optional, Tuple
 
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.drive import EVENT_TOLERANCE_S, MotorDrive, RailEnergy
@@ -48,7 +46,6 @@ class CmdVelRobot(object):
         self.odometer_m = 0.0
         self.bumps = 0
         self.commands = 0
-        self.applied = []  # type: List[Command]  # commands that took effect, for the caller to drain
 
     # ------------------------------------------------------------------ controls
     @property
@@ -140,7 +137,6 @@ class CmdVelRobot(object):
             command = self._pending.popleft()
             self.drive.command(command.speed_mps, self.time_s)
             self.yaw_rate_radps = command.yaw_rate_radps
-            self.applied.append(command)
 
     def _next_event_s(self, end_s):
         # type: (float) -> float

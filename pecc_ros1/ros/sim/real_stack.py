@@ -13,9 +13,6 @@ ROS API (in addition to what sim_agr publishes in either mode: /clock, /odom, /t
               /move_base/goal (MoveBaseActionGoal) and /move_base/result (MoveBaseActionResult): a task
               is what move_base was given, from its goal to its result
   Published   /map (nav_msgs/OccupancyGrid, latched; again when a reset brings another seed's world);
-              ~applied_cmd_vel (geometry_msgs/Twist): each command when it takes effect, one model latency
-              after move_base sent it: the end of the e2e chain, for latency_monitor and profile_sweep
-              (--cmd-vel-topic), which otherwise see move_base's own latency only;
               /scan (sensor_msgs/LaserScan, ~scan_beams over a full turn at ~scan_rate_hz, ray-cast
               against the walls, the map's obstacles and the seed's unknown ones)
   Services    ~reset (std_srvs/Trigger): the robot back at the route's start, standing, ~seed read
@@ -68,7 +65,6 @@ class RealStackAgrNode(SimRobotNode):
         self._scan_angles = beam_angles_rad(self.scan_beams)
         self._make_publishers()
         self.map_pub = rospy.Publisher('/map', OccupancyGrid, queue_size=1, latch=True)
-        self.applied_pub = rospy.Publisher('~applied_cmd_vel', Twist, queue_size=self._wall_second_of(20.0))
         self._publish_map()
         self.battery = SimBattery(self.session)
         self._cap_values = {}  # type: dict
@@ -157,11 +153,6 @@ class RealStackAgrNode(SimRobotNode):
         return tick_s - now_s if tick_s > now_s + 1e-9 else self.step_s
 
     def _publish_due(self, now_s, stamp, _events):
-        applied, self.session.robot.applied = self.session.robot.applied, []
-        for command in applied:
-            twist = Twist()
-            twist.linear.x, twist.angular.z = command.speed_mps, command.yaw_rate_radps
-            self.applied_pub.publish(twist)
         if self._schedules['scan'].due(now_s):
             self._publish_scan(now_s)
         if self._schedules['odom'].due(now_s):
