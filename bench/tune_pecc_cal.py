@@ -8,8 +8,9 @@
 EE's runs, the budgets and the oracle's candidate runs do not depend on PECC-cal: they are run once (and
 kept in --cache), then only PECC-cal's runs are repeated for every combination of the --search values
 (NAME=v1,v2,...; NAME one of CalibratedPolicy.TUNABLES). Printed per setting, over the runs whose budget
-is feasible: mean EBU, overrun rate (EBU > 1.02), the largest EBU, mean time / oracle, and over the runs
-where the fastest RD-feasible pair fitted the budget in hindsight, how often PECC-cal started with it
+is feasible: mean EBU, mean EBU over the binding runs (the fastest pair does not fit), overrun rate (EBU >
+1.02), the largest EBU, mean time / oracle and / the dynamic oracle, and over the runs where the fastest
+RD-feasible pair fitted the budget in hindsight (with 3 % to spare), how often PECC-cal started with it
 and its mean time / that pair's; then the grid's EBU ceiling (metrics.ebu_ceiling). Sorted: settings
 that meet the overrun and max-EBU targets first, then by time / oracle, then by EBU. Tune here on
 seeds that the reports do not use. --worlds FILE --world NAME tunes in one world of a worlds file (as
@@ -122,10 +123,14 @@ def figures(rows):
     return result
 
 
+OVERRUN_TARGETS = ('overrun', 'max_ebu')  # the targets kept first (issue 21)
+
+
 def meets(result):
-    return (result['overrun_rate_feasible'] <= metrics.TARGET_OVERRUN_RATE and result['runs_above_1_05'] == 0,
-            result['mean_ebu_feasible'] >= metrics.TARGET_MEAN_EBU
-            and result['mean_time_ratio_oracle'] <= metrics.TARGET_ORACLE_TIME_RATIO)
+    """(the overrun targets met, every other target met), as pecc_evaluate's Targets table checks them."""
+    met = dict((check['key'], check['met']) for check in metrics.target_checks(result))
+    return (all(met[key] for key in OVERRUN_TARGETS),
+            all(value for key, value in met.items() if key not in OVERRUN_TARGETS))
 
 
 def parse_search(texts):
@@ -219,10 +224,13 @@ def _short(setting, space):
 
 
 def _line(result):
-    return ('EBU %.4f  overrun %.2f %%  max %.3f  >1.05: %d  t/oracle %.4f  start-fastest %.2f (%d)  t/fastest %.4f'
-            % (result['mean_ebu_feasible'], 100 * result['overrun_rate_feasible'], result['max_ebu_feasible'],
-               result['runs_above_1_05'], result['mean_time_ratio_oracle'], result['started_fastest_rate'],
-               result['fastest_fits_runs'], result['mean_time_ratio_fastest']))
+    return ('EBU %.4f  binding %.4f  overrun %.2f %%  max %.3f  >1.05: %d  t/oracle %.4f  t/dynamic %.4f  '
+            'start-fastest %.2f (%d), with margin %.2f (%d)  t/fastest %.4f'
+            % (result['mean_ebu_feasible'], result['mean_ebu_binding'], 100 * result['overrun_rate_feasible'],
+               result['max_ebu_feasible'], result['runs_above_1_05'], result['mean_time_ratio_oracle'],
+               result['mean_time_ratio_dynamic_oracle'], result['started_fastest_rate'], result['fastest_fits_runs'],
+               result['started_fastest_rate_margin'], result['fastest_fits_margin_runs'],
+               result['mean_time_ratio_fastest']))
 
 
 def _write_csv(path, table):

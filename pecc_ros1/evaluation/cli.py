@@ -228,11 +228,12 @@ def _main(argv, backend, compare_function):
         if len(results) > 1:
             sys.stdout.write('  world %s\n' % name)
         for label, summary in world_result.summary.items():
-            sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.3f  (%d runs, '
-                             '%d failed)\n' % (
+            sys.stdout.write('  %-9s RTT %.3f  EBU %.3f  overrun(feasible) %.1f %%  time/oracle %.4f  '
+                             'time/dynamic %.4f  (%d runs, %d failed)\n' % (
                                  label, summary['mean_rtt'], summary['mean_ebu'],
                                  100 * summary['overrun_rate_feasible'], summary['mean_time_ratio_oracle'],
-                                 summary['runs'], summary['runs'] - summary['succeeded']))
+                                 summary['mean_time_ratio_dynamic_oracle'], summary['runs'],
+                                 summary['runs'] - summary['succeeded']))
     if partial:
         sys.stderr.write('pecc_evaluate: interrupted: the runs that finished are in %s, marked partial\n' % args.out)
         return 130

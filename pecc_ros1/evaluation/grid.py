@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Tuple, Uni
 
 from pecc_ros1.evaluation import metrics
 from pecc_ros1.evaluation.backend import SimBackend
-from pecc_ros1.evaluation.oracle import oracle_choice, simulate_candidates
+from pecc_ros1.evaluation.oracle import dynamic_oracle_choice, oracle_choice, simulate_candidates
 from pecc_ros1.evaluation.progress import ProgressBar
 from pecc_ros1.evaluation.runner import DEFAULT_CONTROL_RATE_HZ, DEFAULT_RAIL_RATE_HZ, run_task
 from pecc_ros1.policy import Settings
@@ -360,17 +360,31 @@ def run_rows(spec, budgets, ee_runs, oracle_runs, runs):
                     ee = ee_runs.get((route, rd, seed))
                     if budget_j is None or ee is None:
                         continue
-                    best = oracle_choice(oracle_runs[(route, rd, seed)], budget_j)
-                    # The fastest RD-feasible pair fits the budget: the oracle's pair is that pair.
-                    fastest_fits = best is not None and best is oracle_choice(oracle_runs[(route, rd, seed)], math.inf)
+                    candidates = oracle_runs[(route, rd, seed)]
+                    best = oracle_choice(candidates, budget_j)
+                    fastest = oracle_choice(candidates, math.inf)
+                    dynamic = dynamic_oracle_choice(candidates, budget_j)
                     for mode in spec.modes_to_run:
                         run = ee if mode == 'ee' else runs.get((route, rd, level, seed, mode))
                         if run is None:
                             continue
                         rows.append(_row(spec.label(mode), mode, run, ee, best, level, factors[level], budget_j,
-                                         len(oracle_runs[(route, rd, seed)])))
-                        rows[-1]['fastest_fits'] = fastest_fits
+                                         len(candidates)))
+                        rows[-1].update(_limit_fields(run, best, fastest, dynamic, budget_j))
     return rows
+
+
+def _limit_fields(run, best, fastest, dynamic, budget_j):
+    """The fastest RD-feasible pair against the budget, and the dynamic oracle (NaN where infeasible)."""
+    nan = math.nan
+    return collections.OrderedDict([
+        # The fastest RD-feasible pair fits the budget: the oracle's pair is that pair.
+        ('fastest_fits', best is not None and best is fastest),
+        ('fastest_ebu', metrics.ebu(fastest.energy_j, budget_j) if fastest else nan),
+        ('dynamic_oracle_duration_s', dynamic.duration_s if dynamic else nan),
+        ('dynamic_oracle_ebu', metrics.ebu(dynamic.energy_j, budget_j) if dynamic else nan),
+        ('dynamic_oracle_time_ratio', run.duration_s / dynamic.duration_s if dynamic else nan),
+    ])
 
 
 def _row(label, mode, run, ee, best, level, factor, budget_j, candidates):

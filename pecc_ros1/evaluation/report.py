@@ -115,14 +115,19 @@ def partial_markdown(result):
 
 def summary_markdown(result):
     # type: (GridResult) -> List[str]
-    lines = ['| controller | runs | succeeded | mean RTT | mean EBU | mean EBU (feasible) | '
-             'overrun rate (feasible) | feasible runs | mean time / oracle |',
-             '|---|---|---|---|---|---|---|---|---|']
+    lines = ['| controller | runs | succeeded | mean RTT | mean EBU | mean EBU (feasible) | mean EBU (binding) | '
+             'overrun rate (feasible) | feasible runs | mean time / oracle | mean time / dynamic oracle | '
+             'started on the fastest pair |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|']
     for label, s in result.summary.items():
-        lines.append('| %s | %d | %d | %s | %s | %s | %s | %d | %s |' % (
+        lines.append('| %s | %d | %d | %s | %s | %s | %s | %s | %d | %s | %s | %s |' % (
             label, s['runs'], s['succeeded'], _number(s['mean_rtt']), _number(s['mean_ebu']),
-            _number(s['mean_ebu_feasible']), _number(100 * s['overrun_rate_feasible'], 1) + ' %',
-            s['feasible_runs'], _number(s['mean_time_ratio_oracle'])))
+            _number(s['mean_ebu_feasible']), _number(s['mean_ebu_binding']),
+            _number(100 * s['overrun_rate_feasible'], 1) + ' %', s['feasible_runs'],
+            _number(s['mean_time_ratio_oracle'], 4), _number(s['mean_time_ratio_dynamic_oracle'], 4),
+            _number(100 * s['started_fastest_rate'], 1) + ' %'))
+    lines += ['', 'Binding runs: feasible, and the fastest RD-feasible pair does not fit the budget. Started on the '
+              'fastest pair: share of the runs where it fits whose first pair was it.']
     failed = ['%s %d of %d' % (label, s['runs'] - s['succeeded'], s['runs'])
               for label, s in result.summary.items() if s['succeeded'] < s['runs']]
     if failed:
@@ -141,8 +146,12 @@ def targets_markdown(result):
                                            'yes' if check['met'] else '**no**'))
     oracle = metrics.oracle_summary(result.rows)
     lines += ['', 'For reference, the hindsight oracle (the fastest constant pair within budget, known after '
-              'the fact) on the %d feasible runs: mean RTT %s, mean EBU %s.'
-              % (oracle['feasible_runs'], _number(oracle['mean_rtt']), _number(oracle['mean_ebu'])),
+              'the fact) on the %d feasible runs: mean RTT %s, mean EBU %s, mean EBU on the %d binding runs %s.'
+              % (oracle['feasible_runs'], _number(oracle['mean_rtt']), _number(oracle['mean_ebu']),
+                 oracle['binding_runs'], _number(oracle['mean_ebu_binding'], 4)),
+              '', 'The dynamic oracle (the fastest split of the driven path over the same pairs within budget, '
+              'at most two pairs): mean RTT %s, its time / the constant-pair oracle\'s %s.'
+              % (_number(oracle['dynamic_mean_rtt']), _number(oracle['dynamic_time_ratio_oracle'], 4)),
               '', 'EBU ceiling: %s. That is the mean EBU of a controller that drives the fastest RD-feasible '
               'pair wherever it fits the budget (it then spends what that pair spends) and ends exactly on the '
               'budget on every other feasible run. A mean EBU above it is not reachable without driving slower.'

@@ -66,11 +66,12 @@ def test_summary_json(written):
     assert list(document['controllers']) == ['EE', 'PECC-0', 'PECC-10', 'PECC-cal']
     for summary in document['controllers'].values():
         assert summary['runs'] == 2 * 3 * 2
-        for key in ('mean_rtt', 'mean_ebu', 'overrun_rate_feasible', 'mean_time_ratio_oracle'):
+        for key in ('mean_rtt', 'mean_ebu', 'overrun_rate_feasible', 'mean_time_ratio_oracle',
+                    'mean_time_ratio_dynamic_oracle', 'mean_ebu_binding', 'started_fastest_rate'):
             assert key in summary
     assert document['controllers']['EE']['mean_rtt'] == 1.0
     assert len(document['budgets']) == 2 * 3
-    assert [check['met'] in (True, False) for check in document['targets']['PECC-cal']] == [True] * 5
+    assert [check['met'] in (True, False) for check in document['targets']['PECC-cal']] == [True] * 6
     assert document['grid']['seeds'] == [0, 1]
     assert document['oracle']['feasible_runs'] <= 2 * 3 * 2
 
@@ -80,16 +81,20 @@ def test_runs_csv_has_every_run(written):
         rows = list(csv.DictReader(stream))
     assert len(rows) == 2 * 3 * 2 * 4
     assert {'controller', 'route', 'rd_des_m', 'budget_level', 'seed', 'duration_s', 'energy_j', 'rtt', 'ebu',
-            'overrun', 'feasible', 'oracle_time_ratio'} <= set(rows[0])
+            'overrun', 'feasible', 'oracle_time_ratio', 'dynamic_oracle_duration_s', 'dynamic_oracle_ebu',
+            'dynamic_oracle_time_ratio'} <= set(rows[0])
 
 
 def test_report_md_has_the_tables_and_the_targets(written):
     text = io.open(str(written / report.REPORT_MD), encoding='utf-8').read()
     assert "Table I" in text and "Fig. 3" in text
     assert '| low | A |' in text and '| high | B |' in text
-    assert 'mean EBU over the runs with a feasible budget at least 0.98' in text
+    assert 'binding runs (feasible, the fastest pair does not fit) at least 0.98' in text
     assert 'overrun (EBU > 1.02) in at most 2 % of runs' in text and 'above EBU 1.05' in text
-    assert "travel time / the oracle's at most 1.00" in text and 'fastest RD-feasible pair from the start' in text
+    assert "travel time / the constant-pair oracle's at most 1.000" in text
+    assert "travel time / the dynamic oracle's at most 1.01" in text
+    assert 'fastest RD-feasible pair from the start where it fits the budget with 3 % to spare' in text
+    assert '| mean EBU (binding) |' in text and '| mean time / dynamic oracle |' in text
     assert 'mean RTT over EE' not in text
     for name in report.PLOT_FILES:
         assert '(%s)' % name in text

@@ -6,7 +6,7 @@ import pytest
 from pecc_ros1.decide import choose_ee
 from pecc_ros1.evaluation import grid, metrics
 from pecc_ros1.evaluation.backend import SimBackend
-from pecc_ros1.evaluation.oracle import candidate_pairs, oracle_choice, simulate_candidates
+from pecc_ros1.evaluation.oracle import candidate_pairs, dynamic_oracle_choice, oracle_choice, simulate_candidates
 from pecc_ros1.evaluation.runner import run_task
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile
@@ -83,11 +83,17 @@ def test_run_metrics_are_computed_against_ee_and_the_oracle(tiny_result):
         assert row['feasible'] == (best is not None)
         fastest = min((run for run in candidates if run.succeeded), key=lambda run: run.duration_s)
         assert row['fastest_fits'] == (fastest.energy_j <= row['budget_j'])
+        assert row['fastest_ebu'] == pytest.approx(fastest.energy_j / row['budget_j'])
+        dynamic = dynamic_oracle_choice(candidates, row['budget_j'])
         if best is not None:
             assert row['oracle_duration_s'] == pytest.approx(best.duration_s)
             assert row['oracle_time_ratio'] == pytest.approx(row['duration_s'] / best.duration_s)
+            assert row['dynamic_oracle_duration_s'] == pytest.approx(dynamic.duration_s)
+            assert row['dynamic_oracle_ebu'] == pytest.approx(dynamic.energy_j / row['budget_j'])
+            assert row['dynamic_oracle_time_ratio'] == pytest.approx(row['duration_s'] / dynamic.duration_s)
         else:
-            assert math.isnan(row['oracle_time_ratio'])
+            assert math.isnan(row['oracle_time_ratio']) and dynamic is None
+            assert math.isnan(row['dynamic_oracle_time_ratio']) and math.isnan(row['dynamic_oracle_ebu'])
         assert row['oracle_candidates'] == len(candidate_pairs(profile, 0.31))
     assert all(row['rtt'] == 1.0 for row in tiny_result.rows if row['controller'] == 'EE')
 

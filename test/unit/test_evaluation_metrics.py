@@ -39,8 +39,11 @@ def row(controller='PECC-cal', ebu=1.0, rtt=1.1, feasible=True, ratio=1.0, durat
             'oracle_time_ratio': ratio if feasible else float('nan'), 'duration_s': duration_s,
             'energy_j': 1000.0 * ebu, 'succeeded': True, 'budget_j': 1000.0,
             'oracle_duration_s': duration_s / ratio if feasible else float('nan'),
-            'oracle_energy_j': 990.0 if feasible else float('nan')}
+            'oracle_energy_j': 990.0 if feasible else float('nan'),
+            'dynamic_oracle_time_ratio': ratio if feasible else float('nan'), 'fastest_ebu': 1.2,
+            'dynamic_oracle_ebu': 0.99 if feasible else float('nan')}
     base.update(keys)
+    base.setdefault('dynamic_oracle_duration_s', base['oracle_duration_s'])
     return base
 
 
@@ -92,20 +95,43 @@ def test_summary_counts_starts_at_the_fastest_pair_where_it_fits():
     assert summary['max_ebu_feasible'] == 1.04
 
 
-@pytest.mark.parametrize('ebu_feasible, overrun_rate, max_ebu, ratio, started, met', [
-    (0.985, 0.01, 1.04, 0.99, 1.0, [True, True, True, True, True]),
-    (0.98, 0.02, 1.05, 1.00, 1.0, [True, True, True, True, True]),
-    (0.957, 0.0256, 1.048, 1.0075, 0.66, [False, False, True, False, False]),
-    (0.99, 0.03, 1.051, 1.001, float('nan'), [True, False, False, False, False]),
+def test_summary_splits_binding_runs_and_the_starts_with_a_margin():
+    pair = {'oracle_f_hz': 30.0, 'oracle_s_max_mps': 1.0}
+    rows = [row(ebu=0.90, fastest_fits=True, fastest_ebu=0.90, first_f_hz=30.0, first_s_max_mps=1.0, **pair),
+            row(ebu=0.99, fastest_fits=True, fastest_ebu=0.99, first_f_hz=10.0, first_s_max_mps=1.0, **pair),
+            row(ebu=0.97, ratio=1.02, dynamic_oracle_time_ratio=1.05, fastest_fits=False),
+            row(ebu=1.01, ratio=1.00, dynamic_oracle_time_ratio=1.01, fastest_fits=False),
+            row(ebu=1.30, feasible=False, fastest_fits=False)]
+    summary = metrics.controller_summary(rows)
+    assert summary['binding_runs'] == 2 and summary['mean_ebu_binding'] == pytest.approx(0.99)
+    assert summary['fastest_fits_runs'] == 2 and summary['started_fastest_rate'] == 0.5
+    # only the first fits with 3 % to spare (0.99 > 0.97), and it started on the fastest pair
+    assert summary['fastest_fits_margin_runs'] == 1 and summary['started_fastest_rate_margin'] == 1.0
+    assert summary['mean_time_ratio_dynamic_oracle'] == pytest.approx((1.0 + 1.0 + 1.05 + 1.01) / 4)
+
+
+TARGETS = ('started', 'ebu_binding', 'overrun_rate', 'max_ebu', 'ratio', 'dynamic_ratio')
+
+
+@pytest.mark.parametrize('values, met', [
+    ((0.96, 0.985, 0.01, 1.04, 0.99, 1.005), [True] * 6),
+    ((0.95, 0.98, 0.02, 1.05, 1.00, 1.01), [True] * 6),
+    ((0.54, 0.968, 0.0256, 1.048, 1.0097, 1.02), [False, False, False, True, False, False]),
+    ((float('nan'), 0.99, 0.03, 1.051, 1.001, 1.011), [False, True, False, False, False, False]),
 ])
-def test_target_checks(ebu_feasible, overrun_rate, max_ebu, ratio, started, met):
-    summary = {'mean_ebu': 1.0, 'mean_ebu_feasible': ebu_feasible, 'overrun_rate_feasible': overrun_rate,
-               'max_ebu_feasible': max_ebu, 'mean_time_ratio_oracle': ratio, 'started_fastest_rate': started,
-               'fastest_fits_runs': 3}
+def test_target_checks(values, met):
+    measured = dict(zip(TARGETS, values))
+    summary = {'started_fastest_rate_margin': measured['started'], 'fastest_fits_margin_runs': 3,
+               'mean_ebu_binding': measured['ebu_binding'], 'binding_runs': 7,
+               'overrun_rate_feasible': measured['overrun_rate'], 'max_ebu_feasible': measured['max_ebu'],
+               'mean_time_ratio_oracle': measured['ratio'], 'mean_time_ratio_dynamic_oracle': measured['dynamic_ratio']}
     checks = metrics.target_checks(summary)
     assert [check['met'] for check in checks] == met
-    assert [check['measured'] for check in checks[:4]] == [ebu_feasible, overrun_rate, max_ebu, ratio]
-    assert 'fastest RD-feasible pair from the start' in checks[4]['target'] and '3 runs' in checks[4]['target']
+    assert [check['measured'] for check in checks[1:]] == list(values[1:])
+    assert 'fastest RD-feasible pair from the start' in checks[0]['target'] and '3 runs' in checks[0]['target']
+    assert '7 binding runs' in checks[1]['target'] and 'dynamic oracle' in checks[5]['target']
+    assert [check['key'] for check in checks] == ['started_fastest', 'ebu_binding', 'overrun', 'max_ebu',
+                                                  'time_oracle', 'time_dynamic_oracle']
     assert metrics.target_checks(None) == []
 
 
@@ -127,6 +153,18 @@ def test_oracle_summary_uses_ees_feasible_rows():
     assert summary['feasible_runs'] == 1
     assert summary['mean_rtt'] == pytest.approx(1.25) and summary['mean_ebu'] == pytest.approx(0.95)
     assert summary['ebu_ceiling'] == pytest.approx(1.0)  # the fastest pair does not fit: 1.0
+    assert summary['binding_runs'] == 1 and summary['mean_ebu_binding'] == pytest.approx(0.95)
+
+
+def test_oracle_summary_has_the_dynamic_oracle():
+    rows = [row('EE', mode='ee', seed=0, ee_duration_s=100.0, oracle_duration_s=80.0, dynamic_oracle_duration_s=78.0,
+                dynamic_oracle_ebu=1.0, fastest_fits=False),
+            row('EE', mode='ee', seed=1, ee_duration_s=100.0, oracle_duration_s=50.0, dynamic_oracle_duration_s=50.0,
+                dynamic_oracle_ebu=0.8, fastest_fits=True)]
+    summary = metrics.oracle_summary(rows)
+    assert summary['dynamic_mean_rtt'] == pytest.approx((100.0 / 78.0 + 2.0) / 2)
+    assert summary['dynamic_mean_ebu_binding'] == pytest.approx(1.0)
+    assert summary['dynamic_time_ratio_oracle'] == pytest.approx((78.0 / 80.0 + 1.0) / 2)
 
 
 def test_ebu_ceiling_takes_the_fastest_pairs_ebu_where_it_fits_and_1_elsewhere():

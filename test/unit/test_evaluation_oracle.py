@@ -1,9 +1,14 @@
-"""The hindsight oracle: RD-feasible Pareto candidates and the fastest run within budget."""
+"""The hindsight oracles: RD-feasible Pareto candidates, the fastest run within budget, the fastest split."""
+import math
+
 import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from pecc_ros1.evaluation.backend import PairRun
-from pecc_ros1.evaluation.oracle import (candidate_pairs, oracle_choice, pareto_indices, predicted_energy_per_m,
-                                         predicted_time_per_m, simulate_candidates)
+from pecc_ros1.evaluation.oracle import (candidate_pairs, dynamic_oracle_choice, oracle_choice, pareto_indices,
+                                         predicted_energy_per_m, predicted_time_per_m, simulate_candidates)
 from pecc_ros1.profile import Profile
 
 from test_evaluation_fakes import FakeBackend, fake_profile
@@ -72,3 +77,90 @@ def test_oracle_on_a_hand_made_profile():
     profile = Profile([1e9], [1.0, 2.0, 3.0], np.array([[10.0, 30.0, 100.0]]), np.array([[0.25, 0.5, 0.75]]))
     assert candidate_pairs(profile, 0.6) == [1, 0]
     assert candidate_pairs(profile, 1.0) == [2, 1, 0]
+
+
+# The dynamic oracle -------------------------------------------------------------------------------------
+def test_dynamic_oracle_splits_the_path_between_two_pairs_by_hand():
+    # A 100 m path. Slow pair: 1 m/s at 8 J/m (100 s, 800 J); fast pair: 2 m/s at 12 J/m (50 s, 1200 J).
+    # Budget 1000 J: x d 12 + (1 - x) d 8 = 1000 gives x = 1/2: 50 m fast (25 s) + 50 m slow (50 s) = 75 s.
+    # The constant-pair oracle can only drive the slow pair (100 s); a dearer, slower pair is never used.
+    slow, fast = PairRun(1e9, 1.0, 100.0, 800.0, True), PairRun(2e9, 2.0, 50.0, 1200.0, True)
+    runs = [fast, slow, PairRun(2e9, 1.0, 100.0, 1000.0, True)]
+    mix = dynamic_oracle_choice(runs, 1000.0)
+    assert mix.duration_s == pytest.approx(75.0) and mix.energy_j == pytest.approx(1000.0)
+    assert [(run, pytest.approx(x)) for run, x in mix.shares] == [(slow, 0.5), (fast, 0.5)]
+    assert oracle_choice(runs, 1000.0) == slow
+    # 900 J: a quarter of the path fast, 87.5 s.
+    assert dynamic_oracle_choice(runs, 900.0).duration_s == pytest.approx(87.5)
+
+
+def test_dynamic_oracle_skips_a_pair_inside_the_hull_and_runs_that_failed():
+    # (1000 J, 90 s) lies above the chord from (800, 100) to (1200, 50), which passes (1000, 75): never used.
+    slow, fast = PairRun(1e9, 1.0, 100.0, 800.0, True), PairRun(2e9, 2.0, 50.0, 1200.0, True)
+    inside, failed = PairRun(1e9, 1.5, 90.0, 1000.0, True), PairRun(2e9, 1.5, 10.0, 900.0, False)
+    mix = dynamic_oracle_choice([slow, inside, fast, failed], 1000.0)
+    assert mix.duration_s == pytest.approx(75.0) and [run for run, _ in mix.shares] == [slow, fast]
+    # (1000 J, 70 s) lies below it: the split is then between it and a neighbour.
+    below = PairRun(1e9, 1.5, 70.0, 1000.0, True)
+    assert dynamic_oracle_choice([slow, below, fast], 1100.0).duration_s == pytest.approx(60.0)
+    assert dynamic_oracle_choice([slow, below, fast], 1000.0).shares == ((below, 1.0),)
+
+
+def test_dynamic_oracle_is_infeasible_exactly_where_the_constant_one_is():
+    runs = [PairRun(1e9, 1.0, 100.0, 800.0, True), PairRun(2e9, 2.0, 50.0, 1200.0, True)]
+    assert dynamic_oracle_choice(runs, 799.0) is None and oracle_choice(runs, 799.0) is None
+    assert dynamic_oracle_choice(runs, 800.0).shares == ((runs[0], 1.0),)
+    assert dynamic_oracle_choice([], 1e9) is None
+    assert dynamic_oracle_choice([PairRun(1e9, 1.0, 10.0, 10.0, False)], 1e9) is None
+
+
+def test_dynamic_oracle_with_an_ample_budget_is_the_fastest_pair():
+    runs = [PairRun(2e9, 2.0, 50.0, 1300.0, True), PairRun(1e9, 1.5, 60.0, 1000.0, True),
+            PairRun(1e9, 1.0, 80.0, 900.0, True), PairRun(2e9, 2.0, 50.0, 1400.0, True)]
+    for budget_j in (1300.0, 1500.0, math.inf):
+        mix = dynamic_oracle_choice(runs, budget_j)
+        assert mix.shares == ((runs[0], 1.0),) and (mix.duration_s, mix.energy_j) == (50.0, 1300.0)
+
+
+_RUNS = st.lists(st.tuples(st.floats(1.0, 500.0), st.floats(100.0, 5000.0), st.booleans()), min_size=1, max_size=8)
+
+
+def _pair_runs(points):
+    return [PairRun(1e9, 0.1 * (index + 1), duration_s, energy_j, succeeded)
+            for index, (duration_s, energy_j, succeeded) in enumerate(points)]
+
+
+@settings(max_examples=300, deadline=None)
+@given(points=_RUNS, budget_j=st.floats(50.0, 6000.0))
+def test_dynamic_oracle_is_never_slower_than_the_constant_one_and_stays_in_budget(points, budget_j):
+    runs = _pair_runs(points)
+    constant, mix = oracle_choice(runs, budget_j), dynamic_oracle_choice(runs, budget_j)
+    assert (mix is None) == (constant is None)
+    if mix is None:
+        return
+    assert mix.duration_s <= constant.duration_s + 1e-9
+    assert mix.energy_j <= budget_j * (1.0 + 1e-12)
+    assert 1 <= len(mix.shares) <= 2 and sum(x for _, x in mix.shares) == pytest.approx(1.0)
+    assert all(run.succeeded and 0.0 < x <= 1.0 for run, x in mix.shares)
+    assert mix.duration_s == pytest.approx(sum(x * run.duration_s for run, x in mix.shares))
+    assert mix.energy_j == pytest.approx(sum(x * run.energy_j for run, x in mix.shares))
+
+
+@settings(max_examples=40, deadline=None)
+@given(points=_RUNS, budget_j=st.floats(50.0, 6000.0))
+def test_dynamic_oracle_is_the_lp_optimum(points, budget_j):
+    """Checked against PuLP's LP over every successful run (fractions of the path, within budget)."""
+    pulp = pytest.importorskip('pulp')
+    runs = [run for run in _pair_runs(points) if run.succeeded]
+    mix = dynamic_oracle_choice(runs, budget_j)
+    problem = pulp.LpProblem('split', pulp.LpMinimize)
+    share = [pulp.LpVariable('x%d' % index, lowBound=0.0) for index in range(len(runs))]
+    problem += pulp.lpSum(x * run.duration_s for x, run in zip(share, runs))
+    problem += pulp.lpSum(share) == 1.0
+    problem += pulp.lpSum(x * run.energy_j for x, run in zip(share, runs)) <= budget_j
+    status = problem.solve(pulp.PULP_CBC_CMD(msg=False)) if runs else pulp.LpStatusInfeasible
+    if mix is None:
+        assert status != pulp.LpStatusOptimal
+        return
+    assert status == pulp.LpStatusOptimal
+    assert mix.duration_s == pytest.approx(pulp.value(problem.objective), rel=1e-6)
