@@ -15,7 +15,8 @@ and its mean time / that pair's; then the grid's EBU ceiling (metrics.ebu_ceilin
 that meet the overrun and max-EBU targets first, then by time / oracle, then by EBU. Tune here on
 seeds that the reports do not use. --worlds FILE --world NAME tunes in one world of a worlds file (as
 pecc_evaluate --worlds: its own EE runs, budgets and oracle, the nominal profile). --carry makes every
-run a task after a first one (its power ratio carried, as pecc_node does), not the first after start.
+run a later task, as pecc_evaluate --carry runs them: the task after a warm-up PECC-cal task on the same
+(route, seed) cell (grid.carried_ratios), from the power ratio pecc_node carries out of it.
 """
 import argparse
 import collections
@@ -30,7 +31,6 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..'))
 from pecc_ros1.evaluation import grid, metrics, worlds  # noqa: E402
 from pecc_ros1.evaluation.cli import default_profile_path  # noqa: E402
-from pecc_ros1.evaluation.runner import carried_power_ratio  # noqa: E402
 from pecc_ros1.policy import CalibratedPolicy  # noqa: E402
 from pecc_ros1.profile import Profile  # noqa: E402
 
@@ -44,20 +44,10 @@ def _cal_unit(item):
     return grid._controller_unit(unit, power_ratio_prior)
 
 
-def _warm_up(spec, world, profile, budgets):
-    """The power ratio pecc_node carries out of one PECC-cal task in world (--carry), with the code's
-    constants: the first route at the middle RD_des and budget level, on the seed before the grid's (after
-    it for a grid from seed 0): a task the grid does not drive."""
-    route, rd = spec.routes[0], spec.rd_des_m[len(spec.rd_des_m) // 2]
-    level = spec.budget_levels[len(spec.budget_levels) // 2]
-    seed = spec.seed_offset - 1 if spec.seed_offset > 0 else spec.seed_list[-1] + 1
-    return carried_power_ratio(world.backend(), route, seed, profile, spec.settings('pecc_cal', rd),
-                               budgets[(route, rd, level)], spec.rail_rate_hz, spec.control_rate_hz)
-
-
 def _cache_key(spec, world):
     """What the cached EE and oracle runs depend on: the grid, and the robot when it is not the nominal one."""
     key = spec.as_dict()
+    key.pop('carry')  # EE and the oracle drive first tasks either way
     if world.overrides:
         key['world'] = world.describe()
     return key
@@ -87,13 +77,19 @@ def _budgets(spec, ee_runs):
     return metrics.budgets_from_ee(energy, spec.budget_factors)
 
 
-def evaluate(setting, spec, world_name, executor, ee_runs, oracle_runs, budgets, power_ratio_prior=1.0):
+def evaluate(setting, spec, world_name, executor, ee_runs, oracle_runs, budgets, ratios=None):
+    """PECC-cal's figures with setting; ratios: {(world, route, seed): power ratio carried} (--carry)."""
     units = [(world_name, route, rd, level, budgets[(route, rd, level)], seed, 'pecc_cal')
              for route in spec.routes for rd in spec.rd_des_m for level in spec.budget_levels
              for seed in spec.seed_list]
-    results = executor.map(_cal_unit, [(setting, unit, power_ratio_prior) for unit in units])
+    ratios = ratios or {}
+    results = executor.map(_cal_unit, [(setting, unit, ratios.get((world_name, unit[1], unit[5]), 1.0))
+                                       for unit in units])
     runs = dict(((route, rd, level, seed, mode), run) for (_w, route, rd, level, _b, seed, mode), run in results)
-    rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, runs) if row['mode'] == 'pecc_cal']
+    first, later = ({}, runs) if spec.carry else (runs, {})
+    cell_ratios = dict(((route, seed), ratio) for (_w, route, seed), ratio in ratios.items())
+    rows = [row for row in grid.run_rows(spec, budgets, ee_runs, oracle_runs, first, later, cell_ratios)
+            if row['mode'] == 'pecc_cal']
     result = figures(rows)
     result.rows = rows
     return result
@@ -155,14 +151,14 @@ def main(argv=None):
     parser.add_argument('--worlds', help='a worlds YAML (as pecc_evaluate --worlds); with --world')
     parser.add_argument('--world', default=worlds.NOMINAL, help='the world of that file to tune in')
     parser.add_argument('--carry', action='store_true',
-                        help='every run is a task after one that measured the robot (see _warm_up), not the first')
+                        help='every run is the task after a warm-up task on its (route, seed), not the first')
     parser.add_argument('--cache', help='pickle of EE and the oracle runs for this grid (reused when it matches)')
     parser.add_argument('--csv', help='also write every setting and its figures here')
     parser.add_argument('--rows', help="write the last setting's PECC-cal runs (runs.csv columns) here")
     args = parser.parse_args(argv)
     spec = grid.GridSpec(routes=args.routes.split(','), rd_des_m=[float(v) for v in args.rd_des.split(',')],
                          budget_factors=[float(v) for v in args.budget_factors.split(',')], seeds=args.seeds,
-                         seed_offset=args.seed_offset, controllers=('pecc_cal',))
+                         seed_offset=args.seed_offset, controllers=('pecc_cal',), carry=args.carry)
     space = parse_search(args.search)
     world = _world(args.worlds, args.world)
     profile = Profile.from_csv(default_profile_path())
@@ -174,13 +170,15 @@ def main(argv=None):
         ee_runs, oracle_runs = _setup(spec, world, executor, args.cache)
         budgets = _budgets(spec, ee_runs)
         print('EE and oracle: %.0f s' % (time.time() - started))
-        power_ratio_prior = _warm_up(spec, world, profile, budgets) if args.carry else 1.0
-        print('power ratio carried into every run: %.4f%s' % (power_ratio_prior, ' (--carry)' if args.carry else ''))
+        ratios = grid.carried_ratios(executor, spec, {world.name: budgets}) if args.carry else {}
+        if ratios:
+            print('--carry: power ratios carried out of the warm-up tasks: %.4f to %.4f'
+                  % (min(ratios.values()), max(ratios.values())))
         for values in itertools.product(*space.values()) if space else [()]:
             setting = dict(defaults)
             setting.update(zip(space.keys(), values))
             started = time.time()
-            result = evaluate(setting, spec, world.name, executor, ee_runs, oracle_runs, budgets, power_ratio_prior)
+            result = evaluate(setting, spec, world.name, executor, ee_runs, oracle_runs, budgets, ratios)
             table.append((setting, result))
             print('%s  %s  (%.0f s)' % (_short(setting, space), _line(result), time.time() - started))
             sys.stdout.flush()

@@ -364,10 +364,16 @@ POLICIES = {cls.name: cls for cls in (OffPolicy, FixedPolicy, EnergyEfficientPol
                                       PeccDeltaPolicy, CalibratedPolicy)}
 
 
+def carries_power_ratio(mode):
+    # type: (str) -> bool
+    """Whether the policy of mode measures the robot's power ratio and starts the next task from it."""
+    return mode == CalibratedPolicy.name
+
+
 def make_policy(profile, settings, power_ratio_prior=1.0):
     # type: (Profile, Settings, float) -> Policy
     """The policy of settings.mode; power_ratio_prior: PECC-cal's k_P before it has measured any (the
     ratio the robot's last task measured, else 1)."""
-    if settings.mode == CalibratedPolicy.name:
+    if carries_power_ratio(settings.mode):
         return CalibratedPolicy(profile, settings, power_ratio_prior)
     return POLICIES[settings.mode](profile, settings)

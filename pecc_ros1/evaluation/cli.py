@@ -67,6 +67,9 @@ def build_parser():
                         help='rate at which rail readings reach the controller [Hz]')
     parser.add_argument('--control-rate-hz', type=float, default=grid.DEFAULT_CONTROL_RATE_HZ,
                         help="controller tick rate [Hz] (pecc_node's ~control_rate_hz)")
+    parser.add_argument('--carry', action='store_true',
+                        help='also run each (route, seed) cell as a later task: after a warm-up PECC-cal task on it, '
+                        'from the power ratio pecc_node would carry (rows "PECC-cal later")')
     parser.add_argument('--through-ros', type=int, default=0, metavar='N',
                         help='also run N setups end to end through ROS (sim_agr + pecc_node; needs the sourced '
                         'catkin workspace) and report how far they differ from their in-process twins')
@@ -90,7 +93,7 @@ def spec_from_args(args):
     return grid.GridSpec(routes=_split(args.routes), rd_des_m=_floats(args.rd_des, '--rd-des'),
                          budget_factors=_floats(args.budget_factors, '--budget-factors'), seeds=args.seeds,
                          seed_offset=args.seed_offset, controllers=_split(args.controllers), delta_s=args.delta,
-                         rail_rate_hz=args.rail_rate_hz, control_rate_hz=args.control_rate_hz)
+                         rail_rate_hz=args.rail_rate_hz, control_rate_hz=args.control_rate_hz, carry=args.carry)
 
 
 def parse(argv=None):
@@ -106,6 +109,8 @@ def parse(argv=None):
         parser.error('--jobs: at least 1')
     if args.through_ros < 0:
         parser.error('--through-ros: 0 (off) or more setups')
+    if args.through_ros and args.carry:
+        parser.error('--through-ros drives first tasks only: not with --carry')
     if args.ros_speedup is not None and not args.ros_speedup > 0.0:
         parser.error('--ros-speedup: a positive factor')
     try:

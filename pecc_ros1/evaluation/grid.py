@@ -3,7 +3,12 @@
 Order of work (each step needs the one before):
 1. per (route, RD_des, seed): EE's run, and the oracle's candidate pairs each driven once;
 2. budgets per (route, RD_des): EE's mean energy over the seeds x each budget factor;
-3. per (route, RD_des, budget, seed, controller other than EE): the controller's run.
+3. per (route, RD_des, budget, seed, controller other than EE): the controller's run, the first task
+   after pecc_node starts;
+4. with carry (pecc_evaluate --carry), the later tasks, as a robot lives them: per (route, seed) a
+   warm-up PECC-cal task (route at the middle RD_des and budget, on a seed no grid drives), whose power
+   ratio pecc_node would carry; then every controller that carries it (PECC-cal) runs each cell again as
+   the next task, from that ratio (rows labelled e.g. 'PECC-cal later').
 EE always runs (budgets and RTT are defined by it), whether or not it is among the controllers shown.
 
 Every run depends only on its own (world, route, seed, settings, budget): the simulator is seeded by
@@ -21,14 +26,14 @@ import multiprocessing
 import os
 import signal
 import time
-from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Tuple, Union
+from typing import TYPE_CHECKING, Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 from pecc_ros1.evaluation import metrics
 from pecc_ros1.evaluation.backend import SimBackend
 from pecc_ros1.evaluation.oracle import dynamic_oracle_choice, oracle_choice, simulate_candidates
 from pecc_ros1.evaluation.progress import ProgressBar
-from pecc_ros1.evaluation.runner import DEFAULT_CONTROL_RATE_HZ, DEFAULT_RAIL_RATE_HZ, run_task
-from pecc_ros1.policy import Settings
+from pecc_ros1.evaluation.runner import DEFAULT_CONTROL_RATE_HZ, DEFAULT_RAIL_RATE_HZ, carried_power_ratio, run_task
+from pecc_ros1.policy import Settings, carries_power_ratio
 from pecc_ros1.profile import Profile
 
 if TYPE_CHECKING:  # imported where used: dask only when a scheduler is given
@@ -42,14 +47,19 @@ DEFAULT_RD_DES_M = (0.25, 0.5, 0.75)
 DEFAULT_SEEDS = 25
 DEFAULT_DELTA_S = 10.0
 EE_NOMINAL_BUDGET_J = 1e9  # EE ignores the budget; its EBU is computed afterwards for each budget
+WARM_UP_SEED_OFFSET = 100000  # a cell's warm-up task drives its seed + this: a seed no grid drives
+FIRST_TASK, LATER_TASK = 'first', 'later'
 
 
-def controller_label(mode, delta_s=DEFAULT_DELTA_S):
-    # type: (str, float) -> str
-    """The name a report shows: EE, PECC-0, PECC-10 (for delta 10 s), PECC-cal."""
+def controller_label(mode, delta_s=DEFAULT_DELTA_S, later=False):
+    # type: (str, float, bool) -> str
+    """The name a report shows: EE, PECC-0, PECC-10 (for delta 10 s), PECC-cal; 'PECC-cal later' for
+    its later tasks (carry)."""
     if mode == 'pecc_delta':
-        return 'PECC-%g' % delta_s
-    return {'ee': 'EE', 'pecc0': 'PECC-0', 'pecc_cal': 'PECC-cal'}.get(mode, mode)
+        label = 'PECC-%g' % delta_s
+    else:
+        label = {'ee': 'EE', 'pecc0': 'PECC-0', 'pecc_cal': 'PECC-cal'}.get(mode, mode)
+    return label + ' later' if later else label
 
 
 class GridSpec(object):
@@ -57,7 +67,8 @@ class GridSpec(object):
 
     def __init__(self, routes=DEFAULT_ROUTES, rd_des_m=DEFAULT_RD_DES_M, budget_factors=metrics.DEFAULT_BUDGET_FACTORS,
                  seeds=DEFAULT_SEEDS, seed_offset=0, controllers=CONTROLLER_MODES, delta_s=DEFAULT_DELTA_S,
-                 omega=1.0, rail_rate_hz=DEFAULT_RAIL_RATE_HZ, control_rate_hz=DEFAULT_CONTROL_RATE_HZ):
+                 omega=1.0, rail_rate_hz=DEFAULT_RAIL_RATE_HZ, control_rate_hz=DEFAULT_CONTROL_RATE_HZ,
+                 carry=False):
         self.routes = tuple(routes)
         self.rd_des_m = tuple(float(value) for value in rd_des_m)
         self.budget_factors = tuple(float(value) for value in budget_factors)
@@ -68,6 +79,7 @@ class GridSpec(object):
         self.omega = float(omega)
         self.rail_rate_hz = float(rail_rate_hz)
         self.control_rate_hz = float(control_rate_hz)
+        self.carry = bool(carry)
         self._check()
 
     def _check(self):
@@ -104,20 +116,38 @@ class GridSpec(object):
         """EE first (always), then the other controllers asked for."""
         return ['ee'] + [mode for mode in self.controllers if mode != 'ee']
 
+    @property
+    def later_modes(self):
+        # type: () -> List[str]
+        """The controllers whose later tasks run (carry): those that carry a power ratio to the next task."""
+        return [mode for mode in self.controllers if carries_power_ratio(mode)] if self.carry else []
+
+    @property
+    def labels(self):
+        # type: () -> List[str]
+        """Every controller's label in row order: first tasks (EE first), then later tasks."""
+        return [self.label(mode) for mode in self.modes_to_run] + [self.label(mode, True) for mode in self.later_modes]
+
+    def warm_up_setup(self):
+        # type: () -> Tuple[float, str]
+        """(RD_des, budget level) of the warm-up tasks: the middle ones."""
+        return self.rd_des_m[len(self.rd_des_m) // 2], self.budget_levels[len(self.budget_levels) // 2]
+
     def settings(self, mode, rd_des_m):
         # type: (str, float) -> Settings
         return Settings(mode=mode, rd_des_m=rd_des_m, omega=self.omega, delta_s=self.delta_s)
 
-    def label(self, mode):
-        # type: (str) -> str
-        return controller_label(mode, self.delta_s)
+    def label(self, mode, later=False):
+        # type: (str, bool) -> str
+        return controller_label(mode, self.delta_s, later)
 
     def as_dict(self):
         return collections.OrderedDict([
             ('routes', list(self.routes)), ('rd_des_m', list(self.rd_des_m)),
             ('budget_factors', list(self.budget_factors)), ('budget_levels', self.budget_levels),
             ('seeds', self.seed_list), ('controllers', list(self.controllers)), ('delta_s', self.delta_s),
-            ('omega', self.omega), ('rail_rate_hz', self.rail_rate_hz), ('control_rate_hz', self.control_rate_hz)])
+            ('omega', self.omega), ('rail_rate_hz', self.rail_rate_hz), ('control_rate_hz', self.control_rate_hz),
+            ('carry', self.carry)])
 
 
 class GridResult(object):
@@ -177,6 +207,38 @@ def _controller_unit(unit, power_ratio_prior=1.0):
     profile, backend, spec = _worker_context(world)
     return unit, run_task(backend, route, seed, profile, spec.settings(mode, rd_des_m), budget_j,
                           spec.rail_rate_hz, spec.control_rate_hz, power_ratio_prior=power_ratio_prior)
+
+
+def _later_unit(item):
+    # type: (Tuple[tuple, float]) -> Tuple[tuple, object]
+    """(unit, power ratio carried): the controller's run of unit as the task after the warm-up."""
+    unit, power_ratio_prior = item
+    return _controller_unit(unit, power_ratio_prior)
+
+
+def warm_up_units(spec, world, budgets):
+    # type: (GridSpec, str, Mapping[Tuple[str, float, str], float]) -> List[Tuple[str, str, float, float, int]]
+    """The warm-up task of every (route, seed) cell of world: (world, route, RD_des, budget_j, seed)."""
+    rd, level = spec.warm_up_setup()
+    return [(world, route, rd, budgets[(route, rd, level)], seed) for route in spec.routes for seed in spec.seed_list]
+
+
+def _warm_up_unit(unit):
+    # type: (Tuple[str, str, float, float, int]) -> Tuple[tuple, float]
+    """The power ratio pecc_node carries out of the cell's warm-up task (a first PECC-cal task)."""
+    world, route, rd_des_m, budget_j, seed = unit
+    profile, backend, spec = _worker_context(world)
+    return unit, carried_power_ratio(backend, route, seed + WARM_UP_SEED_OFFSET, profile,
+                                     spec.settings('pecc_cal', rd_des_m), budget_j, spec.rail_rate_hz,
+                                     spec.control_rate_hz)
+
+
+def carried_ratios(executor, spec, budgets, progress=None):
+    # type: (Executor, GridSpec, Mapping[str, Mapping], Optional[ProgressBar]) -> Dict[Tuple[str, str, int], float]
+    """{(world, route, seed): the power ratio its warm-up task carries}; budgets: {world: budgets_j}."""
+    units = [unit for world in budgets for unit in warm_up_units(spec, world, budgets[world])]
+    results = executor.map(_warm_up_unit, units, progress)
+    return dict(((world, route, seed), ratio) for (world, route, _rd, _budget_j, seed), ratio in results)
 
 
 def default_jobs():
@@ -298,31 +360,54 @@ def _run_worlds(spec, profile, backends, progress, executor):
     budgets = dict((world, _budgets(spec, world, ee_runs)) for world in backends)
     started = time.time()
     results = []  # type: List[Tuple[tuple, object]]
+    units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
+             for world in backends for route in spec.routes for rd in spec.rd_des_m
+             for level in spec.budget_levels for seed in spec.seed_list
+             for mode in spec.modes_to_run if mode != 'ee']
     if not getattr(executor, 'interrupted', False):
-        units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
-                 for world in backends for route in spec.routes for rd in spec.rd_des_m
-                 for level in spec.budget_levels for seed in spec.seed_list
-                 for mode in spec.modes_to_run if mode != 'ee']
         results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
-    runs = dict(((w, route, rd, level, seed, mode), run) for (w, route, rd, level, _b, seed, mode), run in results)
+    runs = _runs_by_key(results)
     walls['controllers'] = time.time() - started
-    by_world = _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls)
+    ratios, later_runs = _later_tasks(spec, executor, budgets, units, progress, walls)
+    by_world = _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls, later_runs, ratios)
     for result in by_world.values():
         result.partial = bool(getattr(executor, 'interrupted', False))
     return by_world
 
 
-def _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls):
+def _runs_by_key(results):
+    # type: (Sequence[Tuple[tuple, object]]) -> Dict[tuple, object]
+    """{(world, route, rd, level, seed, mode): run} of a map over controller units."""
+    return dict(((w, route, rd, level, seed, mode), run) for (w, route, rd, level, _b, seed, mode), run in results)
+
+
+def _later_tasks(spec, executor, budgets, units, progress, walls):
+    """With spec.carry: ({(world, route, seed): ratio carried}, the later tasks' runs by key); else ({}, {})."""
+    if not spec.later_modes or getattr(executor, 'interrupted', False):
+        return {}, {}
+    started = time.time()
+    cells = len(budgets) * len(spec.routes) * spec.seeds
+    ratios = carried_ratios(executor, spec, budgets, _progress(progress, cells, 'warm-up tasks'))
+    walls['warm_up'] = time.time() - started
+    started = time.time()
+    items = [(unit, ratios[(unit[0], unit[1], unit[5])]) for unit in units
+             if unit[6] in spec.later_modes and (unit[0], unit[1], unit[5]) in ratios]
+    results = [] if getattr(executor, 'interrupted', False) else executor.map(
+        _later_unit, items, _progress(progress, len(items), 'later tasks'))
+    walls['later_tasks'] = time.time() - started
+    return ratios, _runs_by_key(results)
+
+
+def _results(spec, profile, backends, budgets, ee_runs, oracle_runs, runs, walls, later_runs, ratios):
     """{world: GridResult}; one executor ran all worlds: each is charged its share of the wall time."""
     share = 1.0 / len(backends)
-    labels = [spec.label(mode) for mode in spec.modes_to_run]
     results_by_world = collections.OrderedDict()
     for world, backend in backends.items():
         rows = run_rows(spec, budgets[world], _of_world(world, ee_runs), _of_world(world, oracle_runs),
-                        _of_world(world, runs))
+                        _of_world(world, runs), _of_world(world, later_runs), _of_world(world, ratios))
         world_walls = collections.OrderedDict((phase, wall * share) for phase, wall in walls.items())
-        results_by_world[world] = GridResult(spec, rows, budgets[world], metrics.summarize(rows, labels), world_walls,
-                                             profile.source, world, getattr(backend, 'overrides', None))
+        results_by_world[world] = GridResult(spec, rows, budgets[world], metrics.summarize(rows, spec.labels),
+                                             world_walls, profile.source, world, getattr(backend, 'overrides', None))
     return results_by_world
 
 
@@ -346,10 +431,13 @@ def _budgets(spec, world, ee_runs):
     return metrics.budgets_from_ee(ee_energy, spec.budget_factors)
 
 
-def run_rows(spec, budgets, ee_runs, oracle_runs, runs):
-    # type: (GridSpec, Dict, Dict, Dict, Dict) -> List[Dict]
-    """One row per (route, RD_des, budget, seed, controller), EE included, in grid order; a run that
-    did not finish (the grid was interrupted) has no row."""
+def run_rows(spec, budgets, ee_runs, oracle_runs, runs, later_runs=None, ratios=None):
+    # type: (GridSpec, Dict, Dict, Dict, Dict, Optional[Dict], Optional[Dict]) -> List[Dict]
+    """One row per (route, RD_des, budget, seed, controller), EE included, in grid order; each seed's
+    later tasks after its first ones (later_runs, keyed as runs; ratios: {(route, seed): the power ratio
+    carried}). A run that did not finish (the grid was interrupted) has no row."""
+    later_runs, ratios = later_runs or {}, ratios or {}
+    tasks = [(mode, FIRST_TASK) for mode in spec.modes_to_run] + [(mode, LATER_TASK) for mode in spec.later_modes]
     rows = []
     factors = dict(zip(spec.budget_levels, spec.budget_factors))
     for route in spec.routes:
@@ -364,13 +452,17 @@ def run_rows(spec, budgets, ee_runs, oracle_runs, runs):
                     best = oracle_choice(candidates, budget_j)
                     fastest = oracle_choice(candidates, math.inf)
                     dynamic = dynamic_oracle_choice(candidates, budget_j)
-                    for mode in spec.modes_to_run:
-                        run = ee if mode == 'ee' else runs.get((route, rd, level, seed, mode))
+                    for mode, task in tasks:
+                        later = task == LATER_TASK
+                        driven = later_runs if later else runs
+                        run = ee if mode == 'ee' else driven.get((route, rd, level, seed, mode))
                         if run is None:
                             continue
-                        rows.append(_row(spec.label(mode), mode, run, ee, best, level, factors[level], budget_j,
-                                         len(candidates)))
+                        rows.append(_row(spec.label(mode, later), mode, run, ee, best, level, factors[level],
+                                         budget_j, len(candidates)))
                         rows[-1].update(_limit_fields(run, best, fastest, dynamic, budget_j))
+                        rows[-1].update([('task', task),
+                                         ('power_ratio_prior', ratios.get((route, seed)) if later else 1.0)])
     return rows
 
 

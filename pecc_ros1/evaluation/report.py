@@ -17,7 +17,7 @@ import os
 from typing import Dict, List, Optional, Sequence
 
 from pecc_ros1.evaluation import metrics
-from pecc_ros1.evaluation.grid import GridResult
+from pecc_ros1.evaluation.grid import GridResult, controller_label
 from pecc_ros1.evaluation.ros_compare import comparison_markdown
 
 SUMMARY_JSON = 'summary.json'
@@ -26,6 +26,7 @@ REPORT_MD = 'report.md'
 ROS_RUNS_CSV = 'ros_runs.csv'
 PLOT_FILES = ('rtt_per_setup.png', 'ebu_per_setup.png', 'fig3_rtt_ebu.png')
 CAL_LABEL = 'PECC-cal'
+CAL_LATER_LABEL = controller_label('pecc_cal', later=True)  # its later tasks (pecc_evaluate --carry)
 
 
 def write_outputs(result, out_dir, plots=True, through_ros=None, extra_sections=()):
@@ -71,7 +72,8 @@ def summary_document(result, through_ros=None):
         ('budgets', budgets),
         ('controllers', result.summary),
         ('oracle', metrics.oracle_summary(result.rows)),
-        ('targets', {CAL_LABEL: metrics.target_checks(result.summary.get(CAL_LABEL))}),
+        ('targets', collections.OrderedDict((label, metrics.target_checks(result.summary.get(label)))
+                                            for label in _cal_labels(result))),
     ] + ([('through_ros', through_ros)] if through_ros is not None else [])))
 
 
@@ -135,17 +137,31 @@ def summary_markdown(result):
     return lines
 
 
+def _cal_labels(result):
+    # type: (GridResult) -> List[str]
+    """PECC-cal's first tasks, and its later tasks when the grid ran them."""
+    return [CAL_LABEL] + [label for label in (CAL_LATER_LABEL,) if label in result.summary]
+
+
 def targets_markdown(result):
     # type: (GridResult) -> List[str]
-    checks = metrics.target_checks(result.summary.get(CAL_LABEL))
-    if not checks:
+    if CAL_LABEL not in result.summary:
         return ['PECC-cal was not run: no targets to check.']
-    lines = ['| target (PECC-cal) | measured | met |', '|---|---|---|']
-    for check in checks:
-        lines.append('| %s | %s | %s |' % (check['target'], _number(check['measured'], 4),
-                                           'yes' if check['met'] else '**no**'))
+    lines = []  # type: List[str]
+    for label in _cal_labels(result):
+        lines += ['| target (%s) | measured | met |' % label, '|---|---|---|']
+        for check in metrics.target_checks(result.summary[label]):
+            lines.append('| %s | %s | %s |' % (check['target'], _number(check['measured'], 4),
+                                               'yes' if check['met'] else '**no**'))
+        lines.append('')
+    if CAL_LATER_LABEL in result.summary:
+        ratios = [row['power_ratio_prior'] for row in result.rows if row['controller'] == CAL_LATER_LABEL]
+        lines += ['%s: each (route, seed) cell driven again as the task after a warm-up PECC-cal task on it, '
+                  'from the power ratio pecc_node carries out of that task (%s to %s, mean %s).'
+                  % (CAL_LATER_LABEL, _number(min(ratios), 4), _number(max(ratios), 4),
+                     _number(metrics.mean(ratios), 4)), '']
     oracle = metrics.oracle_summary(result.rows)
-    lines += ['', 'For reference, the hindsight oracle (the fastest constant pair within budget, known after '
+    lines += ['For reference, the hindsight oracle (the fastest constant pair within budget, known after '
               'the fact) on the %d feasible runs: mean RTT %s, mean EBU %s, mean EBU on the %d binding runs %s.'
               % (oracle['feasible_runs'], _number(oracle['mean_rtt']), _number(oracle['mean_ebu']),
                  oracle['binding_runs'], _number(oracle['mean_ebu_binding'], 4)),

@@ -35,7 +35,7 @@ def test_flags_select_subsets():
 
 
 @pytest.mark.parametrize('bad', [['--controllers', 'turbo'], ['--seeds', '0'], ['--rd-des', 'x'],
-                                 ['--jobs', '0'], ['--budget-factors', '-1']])
+                                 ['--jobs', '0'], ['--budget-factors', '-1'], ['--carry', '--through-ros', '1']])
 def test_bad_flags_exit_with_usage(bad, capsys):
     with pytest.raises(SystemExit) as error:
         cli.parse(['--out', 'x'] + bad)
@@ -98,6 +98,28 @@ def test_report_md_has_the_tables_and_the_targets(written):
     assert 'mean RTT over EE' not in text
     for name in report.PLOT_FILES:
         assert '(%s)' % name in text
+
+
+def test_carry_reports_first_and_later_tasks(tmp_path):
+    from test_evaluation_fakes import fake_profile
+    profile = tmp_path / 'fake_profile.csv'
+    fake_profile().write_csv(str(profile))
+    out = tmp_path / 'carry'
+    assert cli.parse(['--out', 'x', '--carry'])[1].carry and not cli.parse(['--out', 'x'])[1].carry
+    code = cli.main(['--out', str(out), '--profile', str(profile), '--routes', 'A', '--rd-des', '0.31', '--seeds', '2',
+                     '--controllers', 'ee', 'pecc_cal', '--jobs', '1', '--quiet', '--no-plots', '--carry'],
+                    backend=FakeBackend())
+    assert code == 0
+    document = json.load(io.open(str(out / report.SUMMARY_JSON), encoding='utf-8'))
+    assert list(document['controllers']) == ['EE', 'PECC-cal', 'PECC-cal later'] and document['grid']['carry']
+    assert list(document['targets']) == ['PECC-cal', 'PECC-cal later']
+    assert len(document['targets']['PECC-cal later']) == 6
+    text = io.open(str(out / report.REPORT_MD), encoding='utf-8').read()
+    assert '| target (PECC-cal) |' in text and '| target (PECC-cal later) |' in text
+    assert '| PECC-cal later | 6 |' in text and 'warm-up PECC-cal task' in text
+    with io.open(str(out / report.RUNS_CSV), encoding='utf-8') as stream:
+        later = [row for row in csv.DictReader(stream) if row['task'] == 'later']
+    assert len(later) == 6 and all(float(row['power_ratio_prior']) != 1.0 for row in later)
 
 
 def test_plots_are_pngs(written):

@@ -7,7 +7,7 @@ from pecc_ros1.decide import choose_ee
 from pecc_ros1.evaluation import grid, metrics
 from pecc_ros1.evaluation.backend import SimBackend
 from pecc_ros1.evaluation.oracle import candidate_pairs, dynamic_oracle_choice, oracle_choice, simulate_candidates
-from pecc_ros1.evaluation.runner import run_task
+from pecc_ros1.evaluation.runner import carried_power_ratio, run_task
 from pecc_ros1.policy import Settings
 from pecc_ros1.profile import Profile
 
@@ -137,3 +137,32 @@ def test_grid_spec_validates_its_values():
     spec = grid.GridSpec(controllers=('pecc_cal',), seeds=3, seed_offset=10)
     assert spec.modes_to_run == ['ee', 'pecc_cal'] and spec.seed_list == [10, 11, 12]
     assert grid.controller_label('pecc_delta', 10.0) == 'PECC-10'
+
+
+def test_carry_runs_pecc_cal_again_as_the_task_after_a_warm_up(tiny_result):
+    profile, spec = fake_profile(), grid.GridSpec(carry=True, **TINY)
+    result = grid.run_grid(spec, profile, backend=FakeBackend(), jobs=1)
+    first = [row for row in result.rows if row['task'] == grid.FIRST_TASK]
+    later = [row for row in result.rows if row['task'] == grid.LATER_TASK]
+    # The first tasks are the grid's without carry; only PECC-cal carries a ratio, so only it runs again.
+    assert _comparable(first) == _comparable([dict(row) for row in tiny_result.rows])
+    assert list(result.summary) == ['EE', 'PECC-0', 'PECC-cal', 'PECC-cal later']
+    assert len(later) == len([row for row in first if row['mode'] == 'pecc_cal'])
+    assert {(row['controller'], row['mode']) for row in later} == {('PECC-cal later', 'pecc_cal')}
+    rd, level = spec.warm_up_setup()
+    for row in later:
+        # The ratio pecc_node carries out of the cell's warm-up task, on a seed the grid does not drive.
+        ratio = carried_power_ratio(FakeBackend(), row['route'], row['seed'] + grid.WARM_UP_SEED_OFFSET, profile,
+                                    spec.settings('pecc_cal', rd), result.budgets_j[(row['route'], rd, level)])
+        assert row['power_ratio_prior'] == ratio and ratio != 1.0
+        again = run_task(FakeBackend(), row['route'], row['seed'], profile, spec.settings('pecc_cal', row['rd_des_m']),
+                         row['budget_j'], power_ratio_prior=ratio)
+        assert (row['duration_s'], row['energy_j']) == (again.duration_s, again.energy_j)
+    assert all(row['power_ratio_prior'] == 1.0 for row in first)
+    # The fake robot draws less than its profile: a later task starts faster somewhere.
+    by_cell = dict(((row['route'], row['seed'], row['budget_level']), row)
+                   for row in first if row['mode'] == 'pecc_cal')
+    assert any(row['duration_s'] < by_cell[(row['route'], row['seed'], row['budget_level'])]['duration_s']
+               for row in later)
+    assert 'warm_up' in result.phase_wall_s and spec.as_dict()['carry'] is True
+    assert grid.GridSpec(carry=True, controllers=('ee', 'pecc0')).later_modes == []
