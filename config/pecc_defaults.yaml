@@ -42,4 +42,6 @@ shutdown_timeout_s: 5.0                # bound on restoring each actuator at shu
 control_rate_hz: 5.0                   # control loop: metering, d_r, decisions [Hz]
 status_rate_hz: 2.0                    # ~status and /diagnostics [Hz]
 # ledger_path: defaults to $ROS_HOME/pecc_ledger.jsonl; '' disables the ledger
+# state_path: defaults to $ROS_HOME/pecc_state_<master host>_<port>.json; '' disables it
+power_ratio_max_age_s: 86400.0         # a restart starts from the power ratio kept in ~state_path if younger [s]
 solver: exact                          # exact (vectorised) | milp (PuLP + CBC, the paper's formulation)

@@ -176,10 +176,16 @@ class RouteEnergyModel(object):
         ratio = (self.measured_j + self.power_ratio_prior * prior_j) / (self.predicted_power_j + prior_j)
         return _clamp_power_ratio(ratio)
 
+    @property
+    def learnt_s(self):
+        # type: () -> float
+        """The seconds of the task learnt from so far (past the start-up)."""
+        return float(sum(self._time_s))
+
     def measured_power_ratio(self):
         # type: () -> Optional[float]
         """k_P from the measurements alone, for the robot's next task; None below CARRY_MIN_TIME_S learnt."""
-        if float(sum(self._time_s)) < CARRY_MIN_TIME_S or self.predicted_power_j <= 0.0:
+        if self.learnt_s < CARRY_MIN_TIME_S or self.predicted_power_j <= 0.0:
             return None
         return _clamp_power_ratio(self.measured_j / self.predicted_power_j)
 

@@ -43,6 +43,7 @@ class Task(object):
         self.initial_plan_length_m = None  # type: Optional[float]
         self.plans = 0
         self.decision_log = []  # type: List[Dict]
+        self.power_ratio_prior = 1.0  # the robot's power / its profile's the task started from
 
 
 class TaskController(object):
@@ -71,6 +72,7 @@ class TaskController(object):
         self.calibration = PerMetreCalibration()  # for the forecast, whatever the mode
         # The robot's power / its profile's, as the last PECC-cal task measured it: the next task's start.
         self.power_ratio_prior = 1.0
+        self.power_ratios_measured = 0  # how many times a task measured it (pecc_node keeps each new one)
         self.pending_budget_j = None  # type: Optional[float]
         self.actuator_error = False
         self.last_pose = None  # type: Optional[Tuple[float, float]]
@@ -146,6 +148,7 @@ class TaskController(object):
             self.task.initial_plan_length_m = self.plan.plan_length_m
         self.calibration.start(self.meter.energy_j, self.odometer.travelled_m)
         self.policy = make_policy(self.profile, self.settings, self.power_ratio_prior)
+        self.task.power_ratio_prior = self.power_ratio_prior
         LOG.info('task %s started: budget %.1f J, mode %s', task_id, budget_j, self.settings.mode)
 
     def end_task(self, now_s, outcome):
@@ -198,6 +201,14 @@ class TaskController(object):
             self._carry_power_ratio()
             self.policy = make_policy(self.profile, self.settings, self.power_ratio_prior)
 
+    def power_ratio_so_far(self):
+        # type: () -> Optional[Tuple[float, float]]
+        """(the power ratio the task in progress measured so far, over how many seconds) for a PECC-cal
+        task; None otherwise. It is carried to the next task once over calibration.CARRY_MIN_TIME_S."""
+        if not isinstance(self.policy, CalibratedPolicy):
+            return None
+        return self.policy.model.power_ratio(), self.policy.model.learnt_s
+
     def _carry_power_ratio(self):
         """Keep what PECC-cal measured of this robot's power against its profile for the next policy: the
         ratio is the robot's (payload, floor, temperature), not the route's, and it is known only after
@@ -205,6 +216,7 @@ class TaskController(object):
         measured = self.policy.model.measured_power_ratio() if isinstance(self.policy, CalibratedPolicy) else None
         if measured is not None:
             self.power_ratio_prior = measured
+            self.power_ratios_measured += 1
 
     # ------------------------------------------------------------------ control
     def energy_consumed_j(self):

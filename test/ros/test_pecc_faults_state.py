@@ -4,6 +4,10 @@ governor are the ones found before the first node started, not the killed node's
 
 The first node keeps what it found in ~state_path before its first write; the restarted node finds the
 file, says so, restores from it at once, and removes it after its complete restore at shutdown.
+
+And the power ratio a PECC-cal task measured: kept in ~state_path, so the node restarted after a SIGKILL
+between tasks starts its next task from it; too old (~power_ratio_max_age_s) it is dropped; a clean stop
+removes the file with it.
 """
 import json
 import os
@@ -13,8 +17,11 @@ import unittest
 
 import rospy
 import rostest
+from actionlib_msgs.msg import GoalStatus
 
 import pecc_fixtures as fx
+from pecc_ros1.calibration import CARRY_MIN_TIME_S
+from pecc_ros1.power_ratio_store import SECTION, profile_sha256
 
 DWA_START = {'max_vel_x': 0.55, 'max_vel_trans': 0.55, 'min_vel_x': 0.45, 'min_vel_trans': 0.5}
 ORIGINAL_SPEEDS = (0.55, 0.55, 0.45, 0.5)
@@ -68,6 +75,92 @@ class TestStateAfterSigkill(unittest.TestCase):
         self.assertFalse(os.path.exists(self.state_path), 'a complete restore removes the state file')
 
 
+CARRIED = 'power / profile, carried to the next task'
+STARTED_FROM = 'power / profile, the task in progress started from'
+MEASURING = 'power / profile, measured by the task in progress'
+RAIL_POWER_W = {'cpu': 25.0, 'gpu': 12.0, 'battery': 12.0}  # ~49 W: more than the profile's fastest pairs
+
+
+class TestPowerRatioAfterSigkill(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix='pecc_rostest_ratio_')
+        self.observer = fx.Observer()
+        self.standin = fx.start_dwa_standin(DWA_START)
+        self.params = fx.node_params(self.tmp, pose_source='feedback', mode='pecc_cal', rd_des=0.5)
+        self.state_path = self.params['state_path']
+        self.node = fx.start_pecc_node(self.params)
+        self.pose = fx.PosePublisher()
+        self.parts = [fx.RailPublisher(powers_w=RAIL_POWER_W), self.pose, fx.FakeMoveBase()]
+
+    def tearDown(self):
+        fx.close_world(self.parts, (self.node, self.standin), self.observer, self.tmp)
+
+    def loop_diagnostic(self, predicate, what):
+        return fx.wait_for(lambda: self.observer.diagnostic('Control loop') and predicate(
+            self.observer.diagnostic('Control loop')[2]) and self.observer.diagnostic('Control loop')[2], 20.0, what)
+
+    def drive_until_measured(self, goal_id):
+        """The robot drives goal_id's straight plan at the chosen cap until the task has measured it."""
+        self.parts[2].send_goal(goal_id, plan_length_m=60.0)
+        fx.wait_for(lambda: self.observer.status is not None and self.observer.status.task_id == goal_id
+                    and fx.finite(self.observer.status.s_max_mps), 15.0, 'a decision for %s' % goal_id)
+        # A little faster than the cap: the model learns from intervals driven at the cap.
+        mover = fx.Repeater(0.05, lambda: setattr(self.pose, 'xy', (
+            self.pose.xy[0] + 0.055 * self.observer.status.s_max_mps, 0.0)))
+        try:
+            self.loop_diagnostic(lambda values: values[MEASURING] and float(
+                values[MEASURING].split(' over ')[1].rstrip(' s')) > CARRY_MIN_TIME_S + 0.5,
+                'the task to measure the robot for %g s' % CARRY_MIN_TIME_S)
+        finally:
+            mover.stop()
+
+    def restart(self, **params):
+        self.node.stop()
+        self.node = fx.start_pecc_node(dict(self.params, **params))
+
+    def restarted_loop_diagnostic(self, predicate, what):
+        """The restarted node's (it finished no task yet, the one before it did)."""
+        return self.loop_diagnostic(lambda values: values['tasks finished'] == '0' and predicate(values), what)
+
+    def test_the_task_after_a_sigkill_starts_from_the_kept_power_ratio(self):
+        self.drive_until_measured('m1')
+        self.parts[2].finish('m1', GoalStatus.SUCCEEDED)
+        section = fx.wait_for(lambda: os.path.exists(self.state_path) and json.load(open(self.state_path)).get(
+            SECTION), 10.0, 'the ratio in the state file')
+        ratio = section['ratio']
+        self.assertNotAlmostEqual(ratio, 1.0, delta=0.01)
+        self.assertEqual(section['profile_sha256'], profile_sha256(fx.profile()))
+        self.assertEqual(self.loop_diagnostic(lambda values: values[CARRIED] != '1.0000', 'the ratio carried')[
+            CARRIED], '%.4f' % ratio)
+        # Killed between tasks: nothing runs at its end, the restarted node reads the file.
+        self.node.signal(signal.SIGKILL)
+        self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
+        self.parts[2].forget()
+        self.restart()
+        fx.wait_for(lambda: 'power ratio %.4f restored' % ratio in self.node.output(), 10.0, 'the restart saying so')
+        self.restarted_loop_diagnostic(lambda values: values[CARRIED] == '%.4f' % ratio, 'the kept ratio carried')
+        self.pose.xy = (0.0, 0.0)
+        self.parts[2].send_goal('m2')
+        self.loop_diagnostic(lambda values: values[STARTED_FROM] == '%.4f' % ratio, 'm2 started from the kept ratio')
+        self.parts[2].finish('m2', GoalStatus.SUCCEEDED)
+        self.loop_diagnostic(lambda values: values['tasks finished'] == '1', 'm2 finished')
+        # m2 measured nothing new: the file keeps m1's ratio and time. Killed again, restarted with a
+        # shorter ~power_ratio_max_age_s: too old, dropped, and said.
+        self.node.signal(signal.SIGKILL)
+        self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
+        self.parts[2].forget()
+        with open(self.state_path) as stream:
+            self.assertEqual(json.load(stream)[SECTION], section)
+        self.restart(power_ratio_max_age_s=1e-3)
+        fx.wait_for(lambda: 'power ratio dropped (measured' in self.node.output(), 10.0, 'the drop said')
+        self.assertIn('older than ~power_ratio_max_age_s', self.node.output())
+        self.restarted_loop_diagnostic(lambda values: values[CARRIED] == '1.0000', 'the profile\'s power carried')
+        # A clean stop restores everything and removes the file, the ratio with it.
+        self.node.signal(signal.SIGINT)
+        self.assertEqual(self.node.wait(15.0), 0, self.node.output())
+        self.assertFalse(os.path.exists(self.state_path))
+
+
 if __name__ == '__main__':
     rospy.init_node('pecc_test')
-    rostest.rosrun('pecc_ros1', 'pecc_faults_state', TestStateAfterSigkill)
+    rostest.rosrun('pecc_ros1', 'pecc_faults_state', '__main__')

@@ -165,24 +165,29 @@ def test_status_between_tasks_is_json_safe(xavier_profile, tmp_path):
 def test_pecc_cal_carries_the_measured_power_ratio_to_the_next_task(xavier_profile, tmp_path):
     # The ratio is the robot's, not the route's: the next task's first decision starts from it.
     controller = make(xavier_profile, tmp_path, mode='pecc_cal', rd_des_m=0.8)
-    assert controller.power_ratio_prior == 1.0
+    assert controller.power_ratio_prior == 1.0 and controller.power_ratios_measured == 0
     controller.on_plan(PLAN)
     controller.start_task('g1', 0.0, budget_j=5000.0)
+    assert controller.task.power_ratio_prior == 1.0 and controller.power_ratio_so_far() == (1.0, 0.0)
     drive(controller, 0.0, 30.0, cpu_w=30.0, motors_w=30.0)
     measured = controller.policy.model.measured_power_ratio()
     assert measured is not None and abs(measured - 1.0) > 0.05
+    ratio_so_far, learnt_s = controller.power_ratio_so_far()
+    assert ratio_so_far == pytest.approx(measured, rel=0.01) and 20.0 < learnt_s <= 30.0
     controller.end_task(30.0, 'succeeded')
-    assert controller.power_ratio_prior == pytest.approx(measured)
+    assert controller.power_ratio_prior == pytest.approx(measured) and controller.power_ratios_measured == 1
     controller.on_plan(PLAN)
     controller.start_task('g2', 31.0, budget_j=5000.0)
     assert controller.policy.ratio == pytest.approx(measured)  # before anything is measured
+    assert controller.task.power_ratio_prior == pytest.approx(measured)
     # A task too short to measure the robot (and a mode that does not learn) keep the carried ratio.
     drive(controller, 31.0, 33.0, cpu_w=60.0, motors_w=60.0)
     controller.end_task(33.0, 'aborted')
-    assert controller.power_ratio_prior == pytest.approx(measured)
+    assert controller.power_ratio_prior == pytest.approx(measured) and controller.power_ratios_measured == 1
     controller.update_settings(Settings(mode='pecc0', rd_des_m=0.8), 34.0)
     controller.on_plan(PLAN)
     controller.start_task('g3', 34.0, budget_j=5000.0)
+    assert controller.power_ratio_so_far() is None  # pecc0 measures nothing
     drive(controller, 34.0, 60.0)
     controller.end_task(60.0, 'succeeded')
-    assert controller.power_ratio_prior == pytest.approx(measured)
+    assert controller.power_ratio_prior == pytest.approx(measured) and controller.power_ratios_measured == 1

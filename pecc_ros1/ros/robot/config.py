@@ -18,6 +18,7 @@ from pecc_ros1.battery import BUDGET_SOURCES
 from pecc_ros1.ledger_file import ledger_path_problem
 from pecc_ros1.models.base import ModelError
 from pecc_ros1.models.table import TableError, profile_from_models
+from pecc_ros1.power_ratio_store import DEFAULT_MAX_AGE_S as DEFAULT_POWER_RATIO_MAX_AGE_S
 from pecc_ros1.param_checks import (CPUFREQ_METHODS, FREQUENCY_BACKENDS, POSE_SOURCES, SOLVERS, TABLE_SPEED_PARAMS,
                                     ConfigError, check_choice, check_in_range, check_non_negative, check_positive,
                                     check_text, parse_nvpmodel_modes, parse_rails, parse_table_f_hz)
@@ -65,6 +66,8 @@ class PeccConfig(object):
         self.plan_goal_tolerance_m = 1.0  # a plan is the task's when it ends this near the goal
         self.move_base_timeout_s = 5.0  # move_base's status silent this long during a task: it is gone
         self.state_path = ''  # what the actuators found, kept until restored (actuators.state); '' = none
+        # The power ratio kept in the state file is started from while younger than this (power_ratio_store).
+        self.power_ratio_max_age_s = DEFAULT_POWER_RATIO_MAX_AGE_S
         self.cal_margin = 0.0
         # ~estimate (ros.robot.estimate_service): move_base's planner, its deadline, the task's own goal.
         self.make_plan_service = '/move_base/make_plan'
@@ -139,6 +142,8 @@ def _read_loop_parameters(config):
     default_ledger = os.path.join(rospkg.get_ros_home(), 'pecc_ledger.jsonl')
     config.ledger_path = params.get('ledger_path', default_ledger, check_text)
     config.state_path = params.get('state_path', default_state_path(), check_text)
+    config.power_ratio_max_age_s = params.get('power_ratio_max_age_s', DEFAULT_POWER_RATIO_MAX_AGE_S,
+                                              check_non_negative)
     problem = ledger_path_problem(config.ledger_path) if config.ledger_path else None
     if problem:
         raise ConfigError('~ledger_path %s: %s' % (config.ledger_path, problem))

@@ -68,6 +68,8 @@ class PeccDiagnostics(object):
             mode = node.controller.settings.mode
             finished = node.controller.finished_tasks
             power_ratio = node.controller.power_ratio_prior
+            task = node.controller.task
+            so_far = node.controller.power_ratio_so_far()
         if node.loop_errors:
             stat.summary(ERROR, '%d exception(s) in the loops, last: %s' % (node.loop_errors, node.last_loop_error))
         else:
@@ -75,6 +77,9 @@ class PeccDiagnostics(object):
         stat.add('mode', mode)
         stat.add('tasks finished', finished)
         stat.add('power / profile, carried to the next task', '%.4f' % power_ratio)
+        stat.add('power / profile, the task in progress started from',
+                 '%.4f' % task.power_ratio_prior if task is not None else '')
+        stat.add('power / profile, measured by the task in progress', '%.4f over %.1f s' % so_far if so_far else '')
         stat.add('loop exceptions', node.loop_errors)
         return stat
 

@@ -47,6 +47,8 @@ from pecc_ros1.ledger_file import set_aside_bad_ledger_lines, set_aside_cut_ledg
 from pecc_ros1.msg import PeccStatus
 from pecc_ros1.param_checks import ConfigError, check_reconfigure, settings_from_config
 from pecc_ros1.policy import Settings
+from pecc_ros1.power_ratio_store import SECTION as POWER_RATIO_SECTION
+from pecc_ros1.power_ratio_store import PowerRatioStore
 from pecc_ros1.profile import ProfileError, profile_rails, rails_mismatch
 from pecc_ros1.ros.robot.battery_source import BatterySource
 from pecc_ros1.ros.robot.config import load_profile, read_config
@@ -128,6 +130,12 @@ class PeccNode(object):
         self.tracker = GoalTracker()
         self.state = StateFile(config.state_path) if config.state_path else None
         left = self._state_left = self._state_left_by_a_node_that_did_not_finish()
+        # The power ratio the last PECC-cal task measured, kept in the state file across restarts.
+        self.power_ratios = PowerRatioStore(self.state, self.profile, config.power_ratio_max_age_s,
+                                            config.state_path or 'state file')
+        restored = self.power_ratios.restore(left)
+        if restored is not None:
+            self.controller.power_ratio_prior = restored
         self.speed = SpeedActuator(config.speed_server, DynamicReconfigureSpeedClient,
                                    connect_timeout_s=config.speed_timeout_s, retry_max_s=config.speed_retry_max_s,
                                    found=dwa_values(left.get('dwa'), config.speed_server, config.state_path),
@@ -180,11 +188,12 @@ class PeccNode(object):
     def _state_left_by_a_node_that_did_not_finish(self):
         # type: () -> Dict
         left = self.state.load() if self.state is not None else {}
-        if left:
+        actuators = dict((name, section) for name, section in left.items() if name != POWER_RATIO_SECTION)
+        if actuators:
             rospy.logwarn('state file %s: a node before this one did not restore what it changed (killed?); '
                           'restoring what it found at its first start: %s', self.config.state_path,
                           ', '.join('%s %s' % (name, section.get('values', section.get('found')))
-                                    for name, section in sorted(left.items()) if isinstance(section, dict)))
+                                    for name, section in sorted(actuators.items()) if isinstance(section, dict)))
         return left
 
     def _keep(self, section, make):
@@ -408,10 +417,15 @@ class PeccNode(object):
                 self._adopt_early_plan(event)
             elif event.kind == END:
                 self.controller.end_task(now_s, event.outcome)
+                self._keep_power_ratio()
                 self._task_goal_xy = None
                 if self.restore_at_task_end:
                     self._restore_actuators()
         self.publish_status()
+
+    def _keep_power_ratio(self):
+        """A ratio the task just measured, into the state file (a restarted node starts from it)."""
+        self.power_ratios.save_if_new(self.controller.power_ratio_prior, self.controller.power_ratios_measured)
 
     def _adopt_early_plan(self, event):
         """The plan of a new goal can arrive before its task starts here (the status array that says
@@ -577,6 +591,7 @@ class PeccNode(object):
             self.drain_rails()
             if self.controller.task_active:
                 self.controller.end_task(rospy.get_time(), 'shutdown')
+                self._keep_power_ratio()
         self.publish_status()
         if self.ledger is not None:
             # What the disk did not take goes beside the node's log, so that no task is lost.
