@@ -24,7 +24,8 @@
   <arg name="budget" default="0.0" doc="energy budget of the PECC runs [J]; 0 = budget_factor x EE's energy"/>
   <arg name="budget_factor" default="1.15"/>
   <arg name="rd_des" default="0.5" doc="RD_des [m]"/>
-  <arg name="profile" default="$(find pecc_ros1)/config/profiles/xavier_reference.csv"/>
+  <arg name="profile" default="$(eval find('pecc_ros1') + '/config/profiles/' + ('sim_real_stack.csv' if move_base == 'real' else 'xavier_reference.csv'))"
+       doc="the profile (move_base:=real: the simulated AGR profiled under the real move_base)"/>
   <arg name="work_dir" default="/tmp/pecc_sim_demo/$(anon demo)" doc="ledger, sim task log, fake sysfs"/>
   <arg name="latency_monitor" default="true" doc="run latency_monitor (observed latency and RD in the table)"/>
   <arg name="demo_client" default="true" doc="false: only the simulated robot and pecc_node (ros_eval drives them)"/>

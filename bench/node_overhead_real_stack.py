@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""pecc_node's CPU beside the real move_base: its CPU seconds as a share of move_base's own, in one run on
+the same route.
+
+    source <the navigation workspace>/devel/setup.bash && source .ws/devel/setup.bash --extend
+    .venv/bin/python bench/node_overhead_real_stack.py [--route RS] [--seed 9] [--goal X,Y] [--mode pecc_cal]
+        [--delta 10] [--speedup 2] [--port N]
+
+It starts launch/sim_demo.launch with move_base:=real and no demo client (sim_agr's robot, the real move_base
+with NavfnROS + DWAPlannerROS, pecc_node, latency_monitor) on a master of its own, drives one goal (default:
+the route's goal) through move_base's action, and reads the CPU time (user + system, psutil) that pecc_node
+and move_base used from the goal to its result. Both run at once on the same task, so the ratio does not
+depend on how loaded the machine is. Goal (issue 20): pecc_node at most 10 % of move_base's CPU. Printed,
+not asserted. The navigation workspace must be sourced (./dev.sh nav prints its setup.bash).
+"""
+import argparse
+import os
+import sys
+import tempfile
+import time
+
+import psutil
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from node_overhead import Children, cpu_seconds, wait_for  # noqa: E402
+
+SHARE_TARGET = 0.10
+
+
+def node_pid(master, name):
+    from xmlrpc.client import ServerProxy
+    _code, _message, pid = ServerProxy(master.lookupNode(name)).getPid('/bench')
+    return pid
+
+
+def measure(args):
+    from pecc_ros1.ros.tools.processes import free_port, master_is_up
+    port = args.port or free_port()
+    uri = 'http://127.0.0.1:%d' % port
+    work_dir = tempfile.mkdtemp(prefix='pecc_bench_real_')
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_LOG_DIR=os.path.join(work_dir, 'log'))
+    os.environ['ROS_MASTER_URI'] = uri
+    children = Children(env, work_dir)
+    try:
+        children.start('launch', ['roslaunch', '-p', str(port), 'pecc_ros1', 'sim_demo.launch', 'move_base:=real',
+                                  'demo_client:=false', 'route:=%s' % args.route, 'seed:=%d' % args.seed,
+                                  'speedup:=%g' % args.speedup, 'work_dir:=%s' % work_dir, 'output:=log'])
+        wait_for(lambda: master_is_up(uri, '/bench'), 60.0, 'the master')
+        import actionlib
+        import rosgraph
+        import rospy
+        from dynamic_reconfigure.client import Client
+        from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+        from pecc_ros1.ros.sim.demo_client import wait_until_metering
+        from pecc_ros1.sim.routes import get_route
+        rospy.init_node('bench', disable_signals=True)
+        client = actionlib.SimpleActionClient('move_base', MoveBaseAction)
+        if not client.wait_for_server(rospy.Duration(120.0)):
+            raise RuntimeError('move_base did not come up (is the navigation workspace sourced?)')
+        rospy.wait_for_service('/pecc/set_budget', timeout=60.0)
+        wait_until_metering('/pecc', 60.0)
+        Client('/pecc', timeout=30.0).update_configuration({'mode': args.mode, 'delta': args.delta})
+        master = rosgraph.Master('/bench', master_uri=uri)
+        pecc, move_base = psutil.Process(node_pid(master, '/pecc')), psutil.Process(node_pid(master, '/move_base'))
+        goal = MoveBaseGoal()
+        goal.target_pose.header.frame_id = 'map'
+        goal.target_pose.header.stamp = rospy.Time.now()
+        x_m, y_m = args.goal if args.goal else get_route(args.route).waypoints_xy_m[-1]
+        goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = float(x_m), float(y_m)
+        goal.target_pose.pose.orientation.w = 1.0
+        before = cpu_seconds(pecc), cpu_seconds(move_base), time.monotonic(), rospy.get_time()
+        client.send_goal(goal)
+        client.wait_for_result(rospy.Duration(1800.0))
+        after = cpu_seconds(pecc), cpu_seconds(move_base), time.monotonic(), rospy.get_time()
+        return {'state': client.get_state(), 'pecc_cpu_s': after[0] - before[0],
+                'move_base_cpu_s': after[1] - before[1], 'wall_s': after[2] - before[2], 'sim_s': after[3] - before[3]}
+    finally:
+        children.stop_all()
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--route', default='RS')
+    parser.add_argument('--seed', type=int, default=9)
+    parser.add_argument('--goal', type=lambda text: tuple(float(v) for v in text.split(',')),
+                        help='X,Y in the map (default: the route\'s goal)')
+    parser.add_argument('--mode', default='pecc_cal')
+    parser.add_argument('--delta', type=float, default=10.0)
+    parser.add_argument('--speedup', type=float, default=2.0)
+    parser.add_argument('--port', type=int, default=0)
+    args = parser.parse_args(argv)
+    result = measure(args)
+    share = result['pecc_cpu_s'] / result['move_base_cpu_s'] if result['move_base_cpu_s'] > 0 else float('nan')
+    print('route %s seed %d, %s, speed-up %g: goal state %d after %.1f s of sim time (%.1f s wall)'
+          % (args.route, args.seed, args.mode, args.speedup, result['state'], result['sim_s'], result['wall_s']))
+    print('CPU seconds over the task: pecc_node %.2f, move_base %.2f' % (result['pecc_cpu_s'],
+                                                                        result['move_base_cpu_s']))
+    print('pecc_node / move_base CPU: %.3f (goal <= %.2f: %s)' % (share, SHARE_TARGET,
+                                                                  'met' if share <= SHARE_TARGET else 'NOT met'))
+    return 0 if result['state'] == 3 else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
