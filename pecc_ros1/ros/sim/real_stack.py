@@ -16,12 +16,15 @@ ROS API (in addition to what sim_agr publishes in either mode: /clock, /odom, /t
               /scan (sensor_msgs/LaserScan, ~scan_beams over a full turn at ~scan_rate_hz, ray-cast
               against the walls, the map's obstacles and the seed's unknown ones)
   Services    ~reset (std_srvs/Trigger): the robot back at the route's start, standing, ~seed read
-              again; then move_base's clear_costmaps (~clear_costmaps_service) so that the next run
+              again; it answers once odom and tf have shown the new pose for RESET_SETTLE_S of sim time,
+              after move_base's clear_costmaps (~clear_costmaps_service) so that the next run
               does not start out knowing the last one's obstacles
   Parameters  ~corridor_half_width_m (1.5), ~map_resolution_m (0.1), ~blocked_at_m (-1: none; an arc
               along the route where a wall blocks the corridor with no way around), ~scan_rate_hz (10),
               ~scan_beams (360), ~scan_range_max_m (12), ~cmd_vel_topic (/cmd_vel)
 """
+import time
+
 import rospy
 from dynamic_reconfigure.msg import Config
 from geometry_msgs.msg import Twist
@@ -43,6 +46,7 @@ from pecc_ros1.testing import fake_sysfs
 RESULT_OUTCOMES = {2: 'preempted', 3: 'succeeded', 4: 'aborted', 5: 'rejected', 8: 'recalled'}
 CAP_PARAMETERS = ('max_vel_x', 'max_vel_trans')   # DWA bounds its speed by both; TrajectoryPlanner has the first
 CLEAR_COSTMAPS_WAIT_S = 5.0
+RESET_SETTLE_S = 0.5          # sim time the new pose is on odom and tf before ~reset answers
 
 
 class RealStackAgrNode(SimRobotNode):
@@ -125,9 +129,14 @@ class RealStackAgrNode(SimRobotNode):
             return TriggerResponse(False, '~seed: %s' % error)
         with self._lock:
             new_world = seed != self.session.seed
-            message = self.session.reset(seed)   # the next odom and tf (at most 1/odom_rate_hz away) show it
+            message = self.session.reset(seed)
+            reset_s = self.session.time_s
         if new_world:
             self._publish_map()
+        # A goal sent at once would meet a move_base that still has the robot where it was (tf), and may
+        # find it arrived: the reply waits until odom and tf have shown the new pose for a while.
+        while self.session.time_s < reset_s + RESET_SETTLE_S and not rospy.is_shutdown():
+            time.sleep(0.01)
         cleared = self._clear_costmaps()
         rospy.loginfo('sim_agr: reset: %s; %s', message, cleared)
         return TriggerResponse(True, '%s; %s' % (message, cleared))
