@@ -142,13 +142,18 @@ class RealStackDwaTest(unittest.TestCase):
 
         # The global costmap may learn an obstacle between two calls: the estimate's path is make_plan's
         # path of just before or just after it.
-        before_m = own_plan_m()
-        idle = estimate(EstimateTaskRequest(goal=fx.pose_stamped(*GOAL_XY), start=start))
-        after_m = own_plan_m()
+        # While the costmap still learns what the scans show (the robot was just put back), two calls can
+        # plan differently: ask until make_plan gives the same path before and after the estimate.
+        for _attempt in range(10):
+            before_m = own_plan_m()
+            idle = estimate(EstimateTaskRequest(goal=fx.pose_stamped(*GOAL_XY), start=start))
+            after_m = own_plan_m()
+            if abs(after_m - before_m) < 0.01 * before_m:
+                break
         self.assertTrue(idle.success, idle.message)
         self.assertIn('/move_base/make_plan', idle.message)
-        self.assertLess(min(abs(idle.plan_length_m - before_m), abs(idle.plan_length_m - after_m)),
-                        0.01 * idle.plan_length_m, (idle.plan_length_m, before_m, after_m))
+        self.assertAlmostEqual(after_m, before_m, delta=0.01 * before_m)
+        self.assertAlmostEqual(idle.plan_length_m, before_m, delta=0.01 * before_m)
         self.pecc.update_configuration({'mode': 'pecc_cal'})
         rs.set_budget(3000.0)
         start_s = world.send(GOAL_XY)
