@@ -18,6 +18,7 @@ from pecc_ros1.sim import compute
 from pecc_ros1.sim.drive import EVENT_TOLERANCE_S, MotorDrive, RailEnergy
 from pecc_ros1.sim.params import DEFAULT_PARAMS, SimParams
 from pecc_ros1.sim.physics import DEFAULT_F_HZ, DEFAULT_S_MAX_MPS, _check_positive
+from pecc_ros1.sim.world import World
 
 MAX_STEP_S = 0.01            # longest piece of unicycle integration
 FOOTPRINT_RADIUS_M = 0.3     # config/move_base/costmap_common.yaml's footprint
@@ -30,7 +31,7 @@ class CmdVelRobot(object):
 
     def __init__(self, pose, world=None, params=None, f_hz=DEFAULT_F_HZ, s_max_mps=DEFAULT_S_MAX_MPS,
                  footprint_radius_m=FOOTPRINT_RADIUS_M):
-        # type: (Tuple[float, float, float], object, Optional[SimParams], float, float, float) -> None
+        # type: (Tuple[float, float, float], Optional[World], Optional[SimParams], float, float, float) -> None
         """pose: (x [m], y [m], yaw [rad]); world: a pecc_ros1.sim.world.World to bump into, or None."""
         self.params = DEFAULT_PARAMS if params is None else params
         self.world = world

@@ -11,12 +11,13 @@ Energy: every rail is integrated over the whole session, idle time included, by 
 and rails; read_rails() reports them as an INA publisher would (pecc_ros1.sim.drive.RailReadout).
 """
 import collections
-from typing import Dict, Optional, Tuple
+from typing import Dict, Optional, Tuple, Union
 
 from pecc_ros1.sim.cmd_vel_robot import CmdVelRobot
 from pecc_ros1.sim.drive import RailReadout, SensorNoise
 from pecc_ros1.sim.params import DEFAULT_PARAMS, SimParams
 from pecc_ros1.sim.physics import DEFAULT_F_HZ, DEFAULT_S_MAX_MPS
+from pecc_ros1.sim.routes import Route
 from pecc_ros1.sim.session import route_start_pose
 from pecc_ros1.sim.world import DEFAULT_CORRIDOR_HALF_WIDTH_M, DEFAULT_RESOLUTION_M, World
 
@@ -29,15 +30,21 @@ class CmdVelSession(object):
                  resolution_m=DEFAULT_RESOLUTION_M, blocked_at_m=None):
         # type: (str, int, Optional[SimParams], float, float, Optional[int], float, float, Optional[float]) -> None
         self.params = DEFAULT_PARAMS if params is None else params
-        self._world_args = dict(params=self.params, obstacle_count=obstacle_count,
-                                corridor_half_width_m=corridor_half_width_m, resolution_m=resolution_m,
-                                blocked_at_m=blocked_at_m)
-        self.world = World(route, seed, **self._world_args)
+        self._obstacle_count = obstacle_count
+        self._corridor_half_width_m = corridor_half_width_m
+        self._resolution_m = resolution_m
+        self._blocked_at_m = blocked_at_m
+        self.world = self._make_world(route, seed)
         self.robot = CmdVelRobot(route_start_pose(self.world.route), self.world, self.params, f_hz, s_max_mps)
         self._readout = RailReadout(SensorNoise('cmd_vel_session:%d' % int(seed), self.params), 0.0,
                                     self.robot.true_rail_energy_j())
         self._task = None  # type: Optional[_Task]
         self.tasks_finished = 0
+
+    def _make_world(self, route, seed):
+        # type: (Union[str, Route], int) -> World
+        return World(route, seed, self.params, self._obstacle_count, self._corridor_half_width_m, self._resolution_m,
+                     self._blocked_at_m)
 
     # ------------------------------------------------------------------ the robot
     @property
@@ -100,7 +107,7 @@ class CmdVelSession(object):
         # type: (Optional[int]) -> str
         """Put the robot standing at the route's start; a new seed brings its own unknown obstacles."""
         if seed is not None and int(seed) != self.world.seed:
-            self.world = World(self.world.route, int(seed), **self._world_args)
+            self.world = self._make_world(self.world.route, int(seed))
             self.robot.world = self.world
         self.robot.teleport(route_start_pose(self.world.route))
         return 'robot at the start of route %s, seed %d (%d unknown obstacle(s))' % (

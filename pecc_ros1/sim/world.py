@@ -16,7 +16,7 @@ Cells are resolution_m square, row-major from the grid's origin (x to the right,
 OccupancyGrid). scan_ranges_m() marches each beam through the truth in half-cell steps.
 """
 import math
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -32,7 +32,7 @@ FREE = 0
 
 
 def _segments(points_xy):
-    # type: (Sequence[Sequence[float]]) -> np.ndarray
+    # type: (Union[np.ndarray, Sequence[Sequence[float]]]) -> np.ndarray
     points = np.asarray(points_xy, dtype=float)
     return np.hstack([points[:-1], points[1:]])
 
@@ -55,7 +55,7 @@ class World(object):
     def __init__(self, route, seed, params=None, obstacle_count=None,
                  corridor_half_width_m=DEFAULT_CORRIDOR_HALF_WIDTH_M, resolution_m=DEFAULT_RESOLUTION_M,
                  blocked_at_m=None):
-        # type: (object, int, Optional[SimParams], Optional[int], float, float, Optional[float]) -> None
+        # type: (Union[str, Route], int, Optional[SimParams], Optional[int], float, float, Optional[float]) -> None
         self.route = get_route(route)   # type: Route
         self.seed = int(seed)
         self.params = DEFAULT_PARAMS if params is None else params
@@ -78,7 +78,8 @@ class World(object):
         # type: () -> Tuple[np.ndarray, np.ndarray]
         columns = self.origin_xy_m[0] + (np.arange(self.width_cells) + 0.5) * self.resolution_m
         rows = self.origin_xy_m[1] + (np.arange(self.height_cells) + 0.5) * self.resolution_m
-        return np.meshgrid(columns, rows)
+        xs, ys = np.meshgrid(columns, rows)
+        return xs, ys
 
     def _walls(self):
         # type: () -> np.ndarray

@@ -149,17 +149,33 @@ class RealStackObserver(object):
         track = self.odom_between(start_s, end_s)
         return path_length_m([(x, y) for _stamp, x, y, _speed in track])
 
-    def d_r_errors_m(self, start_s, end_s, last_m=15.0):
-        """(d_r, what the robot then drove to the end by odom) for pecc_node's statuses of the task's last
-        last_m metres, after any detour that lengthened its plan: there d_r must be the distance left."""
+    def plan_lengths_before_m(self, stamp_s, start_s):
+        """The lengths of the plans that arrived between start_s and stamp_s."""
+        with self.lock:
+            return [path_length_m(points) for arrival, _stamp, points in self.plans if start_s <= arrival <= stamp_s]
+
+    def d_r_steps_m(self, start_s, end_s, margin_s=0.25):
+        """(fall of d_r, distance odom drove) over each stretch of the task between two plans: pecc_node's
+        statuses grouped by the plan then in force, leaving out those less than margin_s (a control period
+        and some) after a plan's arrival, which may still hold the plan before it."""
         statuses = [status for status in self.statuses_between(start_s, end_s)
                     if status.task_active and math.isfinite(status.remaining_distance_m)]
-        pairs = []
+        with self.lock:
+            arrivals = [arrival for arrival, _stamp, _points in self.plans if start_s <= arrival <= end_s]
+        stretches = {}
         for status in statuses:
-            left_m = self.driven_m(status.header.stamp.to_sec(), end_s)
-            if left_m <= last_m:
-                pairs.append((status.remaining_distance_m, left_m))
-        return pairs
+            stamp = status.header.stamp.to_sec()
+            if any(0.0 <= stamp - arrival < margin_s for arrival in arrivals):
+                continue
+            plan_index = sum(1 for arrival in arrivals if arrival < stamp)
+            stretches.setdefault(plan_index, []).append(status)
+        steps = []
+        for group in stretches.values():
+            if len(group) >= 2:
+                first, last = group[0], group[-1]
+                steps.append((first.remaining_distance_m - last.remaining_distance_m,
+                              self.driven_m(first.header.stamp.to_sec(), last.header.stamp.to_sec())))
+        return steps
 
     def controller_rate(self, start_s, end_s):
         """Commands move_base published per second of sim time between start_s and end_s."""
