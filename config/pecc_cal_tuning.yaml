@@ -25,6 +25,14 @@ search_space:  # every CalibratedPolicy.TUNABLES constant; one value: not search
   REPLAN_TRIGGER_M: [1.0]
   PRIOR_DETOUR_M: [6.0]
   SLACK_SPAN_M: [20.0]
+  FASTEST_START: [0.0, 1.0]
+  FASTEST_MARGIN: [0.0, 0.03, 0.06]
+  FASTEST_DETOURS: [0.0, 0.5, 1.0]
+  ENDGAME_M: [0.0, 10.0, 15.0, 20.0, 30.0]
+  ENDGAME_AIM: [0.01]
+  ENDGAME_FASTEST: [0.0, 1.0]
+  ENDGAME_MARGIN: [0.03, 0.045, 0.06]
+  CHANCE_ALPHA: [0.0, 0.1, 0.2, 0.3]
 chosen:
   PRIOR_DETOURS: 4.0
   PRIOR_DETOUR_SPAN_M: 240.0
@@ -39,4 +47,12 @@ chosen:
   REPLAN_TRIGGER_M: 1.0
   PRIOR_DETOUR_M: 6.0
   SLACK_SPAN_M: 20.0
+  FASTEST_START: 0.0
+  FASTEST_MARGIN: 0.03
+  FASTEST_DETOURS: 1.0
+  ENDGAME_M: 0.0
+  ENDGAME_AIM: 0.01
+  ENDGAME_FASTEST: 0.0
+  ENDGAME_MARGIN: 0.03
+  CHANCE_ALPHA: 0.0
 command: .venv/bin/python bench/tune_pecc_cal.py --seeds 36 --seed-offset 100 --jobs 2 --search NAME=v1,v2,... [--worlds FILE --world NAME]

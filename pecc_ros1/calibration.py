@@ -297,6 +297,83 @@ class PlanGrowth(object):
         small_rate = self.small_growth_m / max(self.travelled_m, self.prior_span_m)
         return (self.detour_rate_per_m() * self.detour_length_m() + small_rate) * remaining_m
 
+    def detour_spread_m(self, remaining_m):
+        # type: (float) -> float
+        """One standard deviation of the detour metres still to come on remaining_m (about)."""
+        return float(self.detour_length_m() * np.sqrt(self.detour_rate_per_m() * max(remaining_m, 0.0)))
+
     def tail_reserve_m(self, remaining_m, z):
         # type: (float, float) -> float
-        return z * self.detour_length_m() * np.sqrt(self.detour_rate_per_m() * max(remaining_m, 0.0))
+        return z * self.detour_spread_m(remaining_m)
+
+
+SPREAD_CHUNK_M = 5.0        # the per-metre energy's spread is measured over stretches this long
+PRIOR_SPREAD = 0.05         # relative spread assumed before any stretch was measured ...
+PRIOR_SPREAD_CHUNKS = 4.0   # ... held with the weight of this many stretches
+
+
+class PerMetreSpread(object):
+    """How much the per-metre energy varies along the route: the relative standard deviation s of
+    measured / predicted J/m over stretches of SPREAD_CHUNK_M, predicted with the profile's raw J/m of
+    the pair in force (so stretches driven with different pairs compare). The energy still to spend on r
+    metres, priced from the mean of n stretches, is then off by about s x r x sqrt(1/n + chunk/r) (the
+    mean's error and the rest's own fluctuation), in metres of the pair's J/m.
+    """
+
+    def __init__(self, profile, chunk_m=SPREAD_CHUNK_M, prior_spread=PRIOR_SPREAD, prior_chunks=PRIOR_SPREAD_CHUNKS):
+        self.raw_j_per_m = profile.pair_power_w * profile_time_per_m(profile)
+        self.chunk_m = float(chunk_m)
+        self.prior_spread = float(prior_spread)
+        self.prior_chunks = float(prior_chunks)
+        self.ratios = []  # type: List[float]
+        self._last = None  # type: Optional[tuple]
+        self._chunk = [0.0, 0.0, 0.0]  # metres, measured J, predicted J of the stretch being measured
+
+    def observe(self, travelled_m, energy_j, pair_index):
+        # type: (float, float, Optional[int]) -> None
+        last = self._last
+        self._last = (float(travelled_m), float(energy_j))
+        if last is None or pair_index is None:
+            return
+        driven_m = max(0.0, self._last[0] - last[0])
+        chunk = self._chunk
+        chunk[0] += driven_m
+        chunk[1] += self._last[1] - last[1]
+        chunk[2] += float(self.raw_j_per_m[pair_index]) * driven_m
+        if chunk[0] >= self.chunk_m and chunk[2] > 0.0:
+            self.ratios.append(chunk[1] / chunk[2])
+            self._chunk = [0.0, 0.0, 0.0]
+
+    def relative_spread(self):
+        # type: () -> float
+        """s: the stretches' relative standard deviation, blended with prior_spread (its variance counts
+        as prior_chunks stretches)."""
+        n = len(self.ratios)
+        variance_sum = self.prior_chunks * self.prior_spread ** 2
+        if n >= 2:
+            ratios = np.asarray(self.ratios)
+            variance_sum += float(((ratios / ratios.mean() - 1.0) ** 2).sum())
+        return math.sqrt(variance_sum / (self.prior_chunks + max(n - 1, 0)))
+
+    def energy_spread_m(self, remaining_m):
+        # type: (float) -> float
+        """One standard deviation of the energy still to spend on remaining_m, in metres (class doc)."""
+        if remaining_m <= 0.0:
+            return 0.0
+        chunks = len(self.ratios) + self.prior_chunks
+        return self.relative_spread() * remaining_m * math.sqrt(1.0 / chunks + self.chunk_m / remaining_m)
+
+
+def normal_quantile(p):
+    # type: (float) -> float
+    """z with P(N(0, 1) <= z) = p, for 0 < p < 1 (bisection on erf: no scipy in the node's stack)."""
+    if not 0.0 < p < 1.0:
+        raise ValueError('normal_quantile: p must be in (0, 1), got %r' % (p,))
+    low, high = -10.0, 10.0
+    for _ in range(80):
+        middle = 0.5 * (low + high)
+        if 0.5 * (1.0 + math.erf(middle / math.sqrt(2.0))) < p:
+            low = middle
+        else:
+            high = middle
+    return 0.5 * (low + high)

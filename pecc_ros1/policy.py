@@ -19,7 +19,7 @@ from typing import List, Optional
 import numpy as np
 
 from pecc_ros1 import calibration
-from pecc_ros1.calibration import PlanGrowth, RouteEnergyModel
+from pecc_ros1.calibration import PerMetreSpread, PlanGrowth, RouteEnergyModel
 from pecc_ros1.decide import Decision, budget_j_per_m, choose_ee, choose_fixed, choose_pecc
 from pecc_ros1.profile import Profile
 
@@ -240,18 +240,38 @@ class CalibratedPolicy(PeccDeltaPolicy):
     SLACK_SPAN_M = 20.0
     FALLBACK_EXTRA = 0.1     # > 0: a pair must also leave room to finish at the cheapest pair on a path
     FALLBACK_HORIZON_M = 10.0  # this fraction longer, from this many metres ahead (_fallback_fits)
+    # Fastest-fits start (_fastest_on_the_expected_path): 1 takes the fastest RD-feasible pair from the
+    # start wherever it fits the path expected with FASTEST_MARGIN to spare, and holds it while it does;
+    # 0: off. The path expected: d_r and FASTEST_DETOURS of the expected detours (no tail reserve).
+    FASTEST_START = 0.0
+    FASTEST_MARGIN = 0.03
+    FASTEST_DETOURS = 1.0
+    # The end game: in the last ENDGAME_M metres no tail reserve, and ENDGAME_AIM instead of BUDGET_AIM
+    # (0: off); the detours still possible there are few, and the reserve kept would go unspent.
+    # ENDGAME_FASTEST 1: the fastest pair whenever it fits the path expected with ENDGAME_MARGIN to spare,
+    # at any point of the task (a reserve kept then could not be spent faster than that pair spends it).
+    ENDGAME_M = 0.0
+    ENDGAME_AIM = 0.01
+    ENDGAME_FASTEST = 0.0
+    ENDGAME_MARGIN = 0.03
+    # A chance constraint instead of TAIL_Z (0: off): reserve z_alpha standard deviations of the detours
+    # and of the per-metre energy still to come (calibration.PerMetreSpread), P(N > z_alpha) = alpha.
+    CHANCE_ALPHA = 0.0
     TUNABLES = ('TAIL_Z', 'REPLAN_TRIGGER_M', 'PRIOR_DETOURS', 'PRIOR_DETOUR_SPAN_M', 'PRIOR_DETOUR_M',
                 'PRIOR_DISTANCE_M', 'PRIOR_TIME_S', 'PERIOD_S', 'BUDGET_AIM', 'MODEL_SLACK', 'SLACK_SPAN_M',
-                'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M')
+                'FALLBACK_EXTRA', 'FALLBACK_HORIZON_M', 'FASTEST_START', 'FASTEST_MARGIN', 'FASTEST_DETOURS',
+                'ENDGAME_M', 'ENDGAME_AIM', 'ENDGAME_FASTEST', 'ENDGAME_MARGIN', 'CHANCE_ALPHA')
 
     def __init__(self, profile, settings, power_ratio_prior=1.0):
         PeccDeltaPolicy.__init__(self, profile, settings)
         self.model = RouteEnergyModel(profile, prior_distance_m=self.PRIOR_DISTANCE_M, prior_time_s=self.PRIOR_TIME_S,
                                       power_ratio_prior=power_ratio_prior)
         self.growth = PlanGrowth(self.PRIOR_DETOURS, self.PRIOR_DETOUR_SPAN_M, self.PRIOR_DETOUR_M)
+        self.spread = PerMetreSpread(profile)
         self._decided_length_m = None  # type: Optional[float]  # travelled + d_r at the last decision
         self._time_per_m = None  # type: Optional[np.ndarray]  # the model's tau_i at the last choice
         self._j_per_m = None  # type: Optional[np.ndarray]  # the model's e_i at the last choice
+        self._committed = bool(self.FASTEST_START)  # on the fastest pair by the fastest-fits start
 
     @property
     def ratio(self):
@@ -264,6 +284,8 @@ class CalibratedPolicy(PeccDeltaPolicy):
         self.model.observe(state.now_s, state.travelled_m, state.energy_consumed_j,
                            None if self.current is None else self.current.pair_index)
         self.growth.observe(state.travelled_m, state.remaining_distance_m)
+        self.spread.observe(state.travelled_m, state.energy_consumed_j,
+                            None if self.current is None else self.current.pair_index)
         if self.current is not None and state.usable and self._path_grew(state):
             self._last_decision_s = state.now_s
             decision = self._redecide(state)
@@ -287,12 +309,53 @@ class CalibratedPolicy(PeccDeltaPolicy):
         # type: (ControlState) -> float
         """E_bpm over the path still expected, detour reserve included (class doc)."""
         remaining_m = state.remaining_distance_m
-        available_j = state.energy_available_j + (self.BUDGET_AIM - self.settings.cal_margin) * state.budget_j
+        endgame = remaining_m <= self.ENDGAME_M
+        available_j = self._available_j(state, self.ENDGAME_AIM if endgame else self.BUDGET_AIM)
         if remaining_m <= 0.0:
             return budget_j_per_m(available_j, remaining_m)
-        path_m = (remaining_m + self.growth.expected_extra_m(remaining_m)
-                  + self.growth.tail_reserve_m(remaining_m, self.TAIL_Z))
-        return budget_j_per_m(available_j, path_m)
+        tail_m = 0.0 if endgame else self.tail_reserve_m(remaining_m)
+        return budget_j_per_m(available_j, remaining_m + self.growth.expected_extra_m(remaining_m) + tail_m)
+
+    def tail_reserve_m(self, remaining_m):
+        # type: (float) -> float
+        """Metres of path held back beyond the expected: TAIL_Z standard deviations of the detours, or,
+        with CHANCE_ALPHA, the chance constraint's z_alpha of the detours' and the energy's spread."""
+        if not self.CHANCE_ALPHA > 0.0:
+            return self.growth.tail_reserve_m(remaining_m, self.TAIL_Z)
+        z = calibration.normal_quantile(1.0 - self.CHANCE_ALPHA)
+        return z * math.hypot(self.growth.detour_spread_m(remaining_m), self.spread.energy_spread_m(remaining_m))
+
+    def _available_j(self, state, aim):
+        # type: (ControlState, float) -> float
+        """E_avail + (aim - cal_margin) x E_b: what a plan may spend."""
+        return state.energy_available_j + (aim - self.settings.cal_margin) * state.budget_j
+
+    def expected_path_budget_j_per_m(self, state, margin):
+        # type: (ControlState, float) -> float
+        """E_bpm over the path expected (d_r and FASTEST_DETOURS of the expected detours, no tail
+        reserve), margin of it kept to spare: what the fastest-fits start and the end game check."""
+        remaining_m = state.remaining_distance_m
+        path_m = remaining_m + self.FASTEST_DETOURS * self.growth.expected_extra_m(remaining_m)
+        return budget_j_per_m(self._available_j(state, self.BUDGET_AIM), path_m * (1.0 + margin))
+
+    def _fastest_on_the_expected_path(self, state, fastest):
+        # type: (ControlState, int) -> Optional[Decision]
+        """The fastest pair, if the fastest-fits start still holds it (it has fitted the path expected
+        with FASTEST_MARGIN at every decision so far) or the end game takes it (it fits that path with
+        ENDGAME_MARGIN now: a reserve kept beyond it could not be spent faster); else None."""
+        if not (self._committed or self.ENDGAME_FASTEST):
+            return None
+        j_per_m = self._j_per_m
+        time_per_m = self._time_per_m
+        assert j_per_m is not None and time_per_m is not None, 'the pairs are priced first'
+        start_bpm = self.expected_path_budget_j_per_m(state, self.FASTEST_MARGIN)
+        self._committed = self._committed and bool(j_per_m[fastest] <= max(start_bpm, 0.0))
+        if self._committed:
+            return self._decision(fastest, start_bpm, float(time_per_m[fastest]))
+        end_bpm = self.expected_path_budget_j_per_m(state, self.ENDGAME_MARGIN)
+        if self.ENDGAME_FASTEST and j_per_m[fastest] <= max(end_bpm, 0.0):
+            return self._decision(fastest, end_bpm, float(time_per_m[fastest]))
+        return None
 
     def _fallback_fits(self, state, per_metre, feasible):
         # type: (ControlState, np.ndarray, np.ndarray) -> np.ndarray
@@ -303,7 +366,7 @@ class CalibratedPolicy(PeccDeltaPolicy):
             return np.ones(feasible.size, dtype=bool)
         horizon_m = min(remaining_m, self.FALLBACK_HORIZON_M)
         rest_m = remaining_m * (1.0 + self.FALLBACK_EXTRA) - horizon_m + self.growth.expected_extra_m(remaining_m)
-        available_j = state.energy_available_j + (self.BUDGET_AIM - self.settings.cal_margin) * state.budget_j
+        available_j = self._available_j(state, self.BUDGET_AIM)
         cheapest = float(per_metre[feasible].min())
         return per_metre[feasible] * horizon_m + cheapest * rest_m <= available_j
 
@@ -316,6 +379,11 @@ class CalibratedPolicy(PeccDeltaPolicy):
             # No pair meets RD_des: PECC's own rule (the smallest-RD pair, flagged rd_feasible False).
             return choose_pecc(self.profile, self.settings.rd_des_m, ebpm, self.settings.omega,
                                self.settings.solver, j_per_m=per_metre)
+        fastest = int(feasible[np.lexsort((-self.profile.pair_f_hz[feasible], per_metre[feasible],
+                                           time_per_m[feasible]))[0]])
+        taken = self._fastest_on_the_expected_path(state, fastest)
+        if taken is not None:
+            return taken
         slack = 1.0 + self.MODEL_SLACK * self.SLACK_SPAN_M / (self.SLACK_SPAN_M + self.model.distance_m)
         fits = feasible[(per_metre[feasible] * slack <= max(ebpm, 0.0))
                         & self._fallback_fits(state, per_metre * slack, feasible)]

@@ -4,7 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from pecc_ros1.calibration import (PerMetreCalibration, PlanGrowth, RouteEnergyModel, STARTUP_MAX_M,
+from pecc_ros1.calibration import (PRIOR_SPREAD, PRIOR_SPREAD_CHUNKS, PerMetreCalibration, PerMetreSpread,
+                                   PlanGrowth, RouteEnergyModel, STARTUP_MAX_M, normal_quantile,
                                    profile_time_per_m)
 from pecc_ros1.profile import Profile
 
@@ -195,3 +196,52 @@ def test_plan_growth_ignores_unknown_distances():
     growth.observe(0.0, None)
     growth.observe(1.0, float('nan'))
     assert growth.length_m is None and growth.detours == 0
+
+
+def spread_drive(spread, profile, index, ratios, chunk_m=5.0, tick_m=0.5):
+    """Feed stretches of chunk_m, each measured at ratio x the profile's raw J/m of pair index."""
+    raw = float(profile.pair_power_w[index]) / float(profile.pair_s_max_mps[index])
+    d = e = 0.0
+    spread.observe(d, e, index)
+    for ratio in ratios:
+        for _ in range(int(round(chunk_m / tick_m))):
+            d, e = d + tick_m, e + ratio * raw * tick_m
+            spread.observe(d, e, index)
+
+
+def test_per_metre_spread_is_the_prior_until_stretches_are_measured():
+    profile = flat_profile()
+    spread = PerMetreSpread(profile, chunk_m=5.0, prior_spread=0.05, prior_chunks=4.0)
+    assert spread.relative_spread() == pytest.approx(0.05)
+    assert spread.energy_spread_m(100.0) == pytest.approx(0.05 * 100.0 * math.sqrt(1.0 / 4.0 + 5.0 / 100.0))
+    assert spread.energy_spread_m(0.0) == 0.0
+    spread.observe(0.0, 0.0, None)  # no pair in force: nothing is measured
+    spread.observe(10.0, 100.0, None)
+    assert spread.ratios == []
+
+
+def test_per_metre_spread_learns_a_steady_and_a_varying_route():
+    profile = flat_profile()
+    index = pair(profile, 1.0e9, 1.0)
+    steady, varying = PerMetreSpread(profile), PerMetreSpread(profile)
+    spread_drive(steady, profile, index, [1.2] * 20)
+    spread_drive(varying, profile, index, [0.9, 1.5] * 10)
+    assert len(steady.ratios) == 20 and steady.ratios[0] == pytest.approx(1.2)
+    # A steady J/m (whatever its level) shrinks the spread below the prior; a varying one raises it.
+    assert steady.relative_spread() < 0.5 * PRIOR_SPREAD < varying.relative_spread()
+    relative = np.array([0.9, 1.5] * 10) / 1.2 - 1.0
+    expected = math.sqrt((PRIOR_SPREAD_CHUNKS * PRIOR_SPREAD ** 2 + (relative ** 2).sum()) / (PRIOR_SPREAD_CHUNKS + 19))
+    assert varying.relative_spread() == pytest.approx(expected)
+    # More stretches measured: the mean is better known, the energy still to spend less uncertain.
+    assert steady.energy_spread_m(50.0) < PerMetreSpread(profile).energy_spread_m(50.0)
+
+
+@pytest.mark.parametrize('p, z', [(0.5, 0.0), (0.975, 1.959964), (0.8, 0.841621), (0.01, -2.326348)])
+def test_normal_quantile(p, z):
+    assert normal_quantile(p) == pytest.approx(z, abs=1e-5)
+
+
+@pytest.mark.parametrize('p', [0.0, 1.0, -0.1, float('nan')])
+def test_normal_quantile_rejects_what_is_not_a_probability(p):
+    with pytest.raises(ValueError, match='normal_quantile'):
+        normal_quantile(p)

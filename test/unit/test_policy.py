@@ -1,5 +1,6 @@
 import math
 
+import numpy as np
 import pytest
 
 from pecc_ros1.decide import choose_ee, choose_pecc
@@ -219,3 +220,108 @@ def test_pecc_cal_keeps_room_to_fall_back_to_the_cheapest_pair(xavier_profile, m
             bound += 1
             assert guarded.j_per_m < free.j_per_m
     assert bound >= 3 and ample >= 3
+
+
+def _fastest(policy):
+    """The fastest RD-feasible pair by the policy's model at its last choice, and its J/m."""
+    feasible = np.flatnonzero(policy.profile.pair_rd_m <= policy.settings.rd_des_m)
+    index = int(feasible[np.argmin(policy._time_per_m[feasible])])
+    return index, float(policy._j_per_m[index])
+
+
+def _between_reserve_and_expected(profile, remaining_m=100.0):
+    """A budget the fastest pair fits over d_r and the expected detours with 3 % to spare, but not
+    with the tail reserve as well: (budget_j, the fastest pair's index)."""
+    from pecc_ros1.policy import CalibratedPolicy
+    policy = make_policy(profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    policy.update(state(0, budget_j=1e6, remaining_m=remaining_m))
+    index, j_per_m = _fastest(policy)
+    expected_m = remaining_m + policy.growth.expected_extra_m(remaining_m)
+    reserved_m = expected_m + policy.growth.tail_reserve_m(remaining_m, CalibratedPolicy.TAIL_Z)
+    aim = 1.0 + CalibratedPolicy.BUDGET_AIM
+    low_j, high_j = j_per_m * expected_m * 1.03 / aim, j_per_m * reserved_m / aim
+    assert low_j < high_j
+    return 0.5 * (low_j + high_j), index
+
+
+def test_pecc_cal_fastest_fits_start_takes_the_fastest_pair_the_reserve_would_price_out(xavier_profile,
+                                                                                        monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    budget_j, fastest = _between_reserve_and_expected(xavier_profile)
+    usual = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    assert usual.update(state(0, budget_j=budget_j)).pair_index != fastest  # the reserve holds it back
+    monkeypatch.setattr(CalibratedPolicy, 'FASTEST_START', 1.0)
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8, cal_hysteresis=0.0))
+    first = policy.update(state(0, budget_j=budget_j))
+    assert first.pair_index == fastest and first.rd_feasible
+    # Held while it fits: on plan, at the profile's power, nothing changes at the next decision (2.5 s).
+    assert not cal_ticks(policy, 0.0, 3.0, first.s_max_mps, first.power_w, budget_j, 0.0, 100.0, 0.0)
+    # A margin wider than the budget's room: the usual rule from the start.
+    monkeypatch.setattr(CalibratedPolicy, 'FASTEST_MARGIN', 0.3)
+    wide = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    assert wide.update(state(0, budget_j=budget_j)).pair_index != fastest
+
+
+def test_pecc_cal_fastest_fits_start_ends_for_good_once_the_pair_does_not_fit(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'FASTEST_START', 1.0)
+    budget_j, fastest = _between_reserve_and_expected(xavier_profile)
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8, cal_hysteresis=0.0))
+    first = policy.update(state(0, budget_j=budget_j))
+    assert first.pair_index == fastest
+    # The robot draws 1.3 x the profile's power: the fastest pair no longer fits, the usual rule decides.
+    decisions = cal_ticks(policy, 0.0, 3.0, first.s_max_mps, 1.3 * first.power_w, budget_j, 0.0, 100.0, 0.0)
+    assert decisions and decisions[-1][1].pair_index != fastest
+    assert not policy._committed
+    # Later the budget is ample again over the expected path but not over the reserve: no return.
+    later = policy.update(state(10.0, budget_j=budget_j, consumed_j=0.0, remaining_m=100.0, travelled_m=1.0))
+    assert later is None or later.pair_index != fastest
+    assert policy.current.pair_index != fastest
+
+
+def test_pecc_cal_end_game_takes_the_fastest_pair_whenever_it_fits_the_path_expected(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    budget_j, fastest = _between_reserve_and_expected(xavier_profile)
+    # Starts on a slower pair with an ample budget at first ...
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=1.0, cal_hysteresis=0.0))
+    tight = policy.update(state(0, budget_j=0.9 * budget_j))
+    assert tight.pair_index != fastest
+    # ... then the budget is raised to where only the expected path fits: held back without the end game.
+    assert (policy.update(state(3.0, budget_j=budget_j)) or policy.current).pair_index != fastest
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_FASTEST', 1.0)
+    assert policy.update(state(6.0, budget_j=budget_j)).pair_index == fastest
+
+
+def test_pecc_cal_end_game_drops_the_tail_reserve_in_the_last_metres(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    near = state(0, budget_j=3000.0, consumed_j=2500.0, remaining_m=15.0, travelled_m=85.0)
+    usual = policy.planning_budget_j_per_m(near)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_M', 20.0)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_AIM', 0.02)
+    spent = policy.planning_budget_j_per_m(near)
+    assert spent == pytest.approx((500.0 + 0.02 * 3000.0) / (15.0 + policy.growth.expected_extra_m(15.0)))
+    assert spent > usual
+    # Farther from the goal than ENDGAME_M: the usual plan.
+    far = state(0, budget_j=3000.0, consumed_j=1000.0, remaining_m=60.0, travelled_m=40.0)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_M', 0.0)
+    before = policy.planning_budget_j_per_m(far)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_M', 20.0)
+    assert policy.planning_budget_j_per_m(far) == pytest.approx(before)
+
+
+def test_pecc_cal_chance_constraint_reserves_for_the_energy_spread_as_well(xavier_profile, monkeypatch):
+    from pecc_ros1.calibration import normal_quantile
+    from pecc_ros1.policy import CalibratedPolicy
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    assert policy.tail_reserve_m(80.0) == pytest.approx(policy.growth.tail_reserve_m(80.0, CalibratedPolicy.TAIL_Z))
+    monkeypatch.setattr(CalibratedPolicy, 'CHANCE_ALPHA', 0.05)
+    detours_m, energy_m = policy.growth.detour_spread_m(80.0), policy.spread.energy_spread_m(80.0)
+    assert detours_m > 0.0 and energy_m > 0.0
+    assert policy.tail_reserve_m(80.0) == pytest.approx(normal_quantile(0.95) * math.hypot(detours_m, energy_m))
+    # A smaller alpha: a larger reserve, a smaller planning budget.
+    near = state(0, budget_j=3000.0, consumed_j=1000.0, remaining_m=80.0, travelled_m=20.0)
+    loose = policy.planning_budget_j_per_m(near)
+    monkeypatch.setattr(CalibratedPolicy, 'CHANCE_ALPHA', 0.01)
+    assert policy.tail_reserve_m(80.0) > normal_quantile(0.95) * math.hypot(detours_m, energy_m)
+    assert policy.planning_budget_j_per_m(near) < loose
