@@ -243,8 +243,8 @@ class CalibratedPolicy(PeccDeltaPolicy):
     # Fastest-fits start (_fastest_on_the_expected_path): 1 takes the fastest RD-feasible pair from the
     # start wherever it fits the path expected with FASTEST_MARGIN to spare, and holds it while it does;
     # 0: off. The path expected: d_r and FASTEST_DETOURS of the expected detours (no tail reserve).
-    FASTEST_START = 0.0
-    FASTEST_MARGIN = 0.03
+    FASTEST_START = 1.0
+    FASTEST_MARGIN = 0.0
     FASTEST_DETOURS = 1.0
     # The end game: in the last ENDGAME_M metres no tail reserve, and ENDGAME_AIM instead of BUDGET_AIM
     # (0: off); the detours still possible there are few, and the reserve kept would go unspent.
@@ -252,8 +252,8 @@ class CalibratedPolicy(PeccDeltaPolicy):
     # at any point of the task (a reserve kept then could not be spent faster than that pair spends it).
     ENDGAME_M = 0.0
     ENDGAME_AIM = 0.01
-    ENDGAME_FASTEST = 0.0
-    ENDGAME_MARGIN = 0.03
+    ENDGAME_FASTEST = 1.0
+    ENDGAME_MARGIN = 0.045
     # A chance constraint instead of TAIL_Z (0: off): reserve z_alpha standard deviations of the detours
     # and of the per-metre energy still to come (calibration.PerMetreSpread), P(N > z_alpha) = alpha.
     CHANCE_ALPHA = 0.0

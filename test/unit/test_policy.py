@@ -229,6 +229,15 @@ def _fastest(policy):
     return index, float(policy._j_per_m[index])
 
 
+def _structures_off(monkeypatch):
+    """PECC-cal with the fastest-fits start and the end game off: the tail reserve's rule alone."""
+    from pecc_ros1.policy import CalibratedPolicy
+    monkeypatch.setattr(CalibratedPolicy, 'FASTEST_START', 0.0)
+    monkeypatch.setattr(CalibratedPolicy, 'FASTEST_MARGIN', 0.03)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_FASTEST', 0.0)
+    monkeypatch.setattr(CalibratedPolicy, 'ENDGAME_MARGIN', 0.03)
+
+
 def _between_reserve_and_expected(profile, remaining_m=100.0):
     """A budget the fastest pair fits over d_r and the expected detours with 3 % to spare, but not
     with the tail reserve as well: (budget_j, the fastest pair's index)."""
@@ -247,6 +256,7 @@ def _between_reserve_and_expected(profile, remaining_m=100.0):
 def test_pecc_cal_fastest_fits_start_takes_the_fastest_pair_the_reserve_would_price_out(xavier_profile,
                                                                                         monkeypatch):
     from pecc_ros1.policy import CalibratedPolicy
+    _structures_off(monkeypatch)
     budget_j, fastest = _between_reserve_and_expected(xavier_profile)
     usual = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
     assert usual.update(state(0, budget_j=budget_j)).pair_index != fastest  # the reserve holds it back
@@ -264,6 +274,7 @@ def test_pecc_cal_fastest_fits_start_takes_the_fastest_pair_the_reserve_would_pr
 
 def test_pecc_cal_fastest_fits_start_ends_for_good_once_the_pair_does_not_fit(xavier_profile, monkeypatch):
     from pecc_ros1.policy import CalibratedPolicy
+    _structures_off(monkeypatch)
     monkeypatch.setattr(CalibratedPolicy, 'FASTEST_START', 1.0)
     budget_j, fastest = _between_reserve_and_expected(xavier_profile)
     policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8, cal_hysteresis=0.0))
@@ -281,6 +292,7 @@ def test_pecc_cal_fastest_fits_start_ends_for_good_once_the_pair_does_not_fit(xa
 
 def test_pecc_cal_end_game_takes_the_fastest_pair_whenever_it_fits_the_path_expected(xavier_profile, monkeypatch):
     from pecc_ros1.policy import CalibratedPolicy
+    _structures_off(monkeypatch)
     budget_j, fastest = _between_reserve_and_expected(xavier_profile)
     # Starts on a slower pair with an ample budget at first ...
     policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8, delta_s=1.0, cal_hysteresis=0.0))
