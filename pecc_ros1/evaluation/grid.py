@@ -360,11 +360,12 @@ def _run_worlds(spec, profile, backends, progress, executor):
     budgets = dict((world, _budgets(spec, world, ee_runs)) for world in backends)
     started = time.time()
     results = []  # type: List[Tuple[tuple, object]]
-    units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
-             for world in backends for route in spec.routes for rd in spec.rd_des_m
-             for level in spec.budget_levels for seed in spec.seed_list
-             for mode in spec.modes_to_run if mode != 'ee']
-    if not getattr(executor, 'interrupted', False):
+    units = []  # type: List[tuple]
+    if not getattr(executor, 'interrupted', False):  # (an interrupted grid's budgets may lack cells)
+        units = [(world, route, rd, level, budgets[world][(route, rd, level)], seed, mode)
+                 for world in backends for route in spec.routes for rd in spec.rd_des_m
+                 for level in spec.budget_levels for seed in spec.seed_list
+                 for mode in spec.modes_to_run if mode != 'ee']
         results = executor.map(_controller_unit, units, _progress(progress, len(units), 'controllers'))
     runs = _runs_by_key(results)
     walls['controllers'] = time.time() - started
