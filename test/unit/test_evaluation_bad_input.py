@@ -9,6 +9,7 @@ import sys
 import threading
 import time
 
+import psutil
 import pytest
 
 from pecc_ros1.evaluation import cli, report
@@ -129,22 +130,48 @@ def test_ctrl_c_in_process_writes_what_finished_marked_partial(tmp_path, capsys,
     assert 'marked partial' in capsys.readouterr().err
 
 
+def start_in_session(argv, log_dir, **popen_options):
+    """A child process in a session of its own (a terminal's process group), its output in files: a pipe
+    would also wait for any grandchild that inherited it."""
+    stdout = io.open(os.path.join(log_dir, 'stdout.txt'), 'w')
+    stderr = io.open(os.path.join(log_dir, 'stderr.txt'), 'w')
+    process = subprocess.Popen(argv, stdout=stdout, stderr=stderr, universal_newlines=True, start_new_session=True,
+                               **popen_options)
+    process.stderr_path = stderr.name
+    return process
+
+
 def interrupt_once_blocked(process, marker, out, timeout_s):
     """Ctrl-C to a pecc_evaluate process (its whole process group, as a terminal sends it) once a run
-    has blocked at marker; checks the exit, the one-line message and the partial mark, returns the
-    summary it wrote."""
+    has blocked at marker; checks the exit, the one-line message, that no process of the group is left,
+    and the partial mark; returns the summary it wrote."""
     deadline = time.time() + timeout_s
     while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
         time.sleep(0.02)
-    assert os.path.exists(marker), process.communicate()
+    assert os.path.exists(marker), (process.poll(), _output(process))
+    group = [child.pid for child in psutil.Process(process.pid).children(recursive=True)]
     os.killpg(process.pid, signal.SIGINT)
-    stdout, stderr = process.communicate(timeout=timeout_s)
+    try:
+        process.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        left = [(p.pid, p.status(), p.cmdline()[:3]) for p in psutil.Process(process.pid).children(recursive=True)]
+        os.killpg(process.pid, signal.SIGKILL)
+        raise AssertionError('pecc_evaluate still running %.0f s after Ctrl-C; its children %s; %s'
+                             % (timeout_s, left, _output(process)))
+    stderr = _output(process)
     assert process.returncode == 130, stderr
     assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
     assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
+    assert not [pid for pid in group if psutil.pid_exists(pid) and psutil.Process(pid).status() != 'zombie'], \
+        'worker processes left after Ctrl-C'
     summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
     assert summary['partial'] is True
     return summary
+
+
+def _output(process):
+    with io.open(process.stderr_path) as stream:
+        return stream.read()
 
 
 def test_ctrl_c_stops_the_worker_processes_and_writes_what_finished(tmp_path, profile_csv):
@@ -153,9 +180,8 @@ def test_ctrl_c_stops_the_worker_processes_and_writes_what_finished(tmp_path, pr
             'from test_evaluation_bad_input import BlockingBackend\n'
             'from pecc_ros1.evaluation import cli\n'
             'sys.exit(cli.main(sys.argv[1:], backend=BlockingBackend(2, %r)))\n' % (UNIT, ROOT, marker))
-    process = subprocess.Popen([sys.executable, '-c', code, '--out', out, '--profile', profile_csv, '--jobs', '2']
-                               + GRID, stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True,
-                               start_new_session=True)
+    process = start_in_session([sys.executable, '-c', code, '--out', out, '--profile', profile_csv, '--jobs', '2']
+                               + GRID, str(tmp_path))
     summary = interrupt_once_blocked(process, marker, out, 60.0)
     # Seeds 0 and 1 finished before seed 2 blocked; whether their results had reached the parent when
     # the signal came is the pool's timing: what is written is what had arrived, never more.

@@ -14,7 +14,7 @@ from pecc_ros1.evaluation.cluster import ClusterError, DaskExecutor, parse_sched
 from pecc_ros1.evaluation.worlds import World
 from pecc_ros1.profile import Profile
 
-from test_evaluation_bad_input import GRID, ROOT, UNIT, interrupt_once_blocked
+from test_evaluation_bad_input import GRID, ROOT, UNIT, interrupt_once_blocked, start_in_session
 from test_evaluation_fakes import FakeBackend, fake_profile
 
 pytest.importorskip('distributed')
@@ -110,9 +110,8 @@ def test_ctrl_c_on_a_cluster_writes_what_finished_marked_partial(tmp_path):
             'from pecc_ros1.evaluation import cli\n'
             'sys.exit(cli.main(sys.argv[1:], backend=BlockingBackend(2, %r)))\n' % marker)
     environment = dict(os.environ, PYTHONPATH=os.pathsep.join([UNIT, ROOT]))
-    process = subprocess.Popen([sys.executable, '-c', code, '--out', out, '--profile', profile_csv,
-                                '--scheduler', 'local:1'] + GRID, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                               universal_newlines=True, start_new_session=True, env=environment)
+    process = start_in_session([sys.executable, '-c', code, '--out', out, '--profile', profile_csv,
+                                '--scheduler', 'local:1'] + GRID, str(tmp_path), env=environment)
     summary = interrupt_once_blocked(process, marker, out, 90.0)  # the LocalCluster's workers get it too
     # What had come back when the signal came (seeds 0 and 1 may or may not have), never seed 2's.
     assert summary['controllers'].get('EE', {}).get('runs', 0) in (0, 3, 6)
