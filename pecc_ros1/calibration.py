@@ -29,6 +29,11 @@ RouteEnergyModel - per-pair J/m for the rest of the task (PECC-cal). One ratio c
     one at the same cap: what stop-and-go at a low f costs, kept from the profile).
 
     Time per metre in the profile is 1 / avg_speed_mps when it has that column, else 1 / s_max.
+
+PlanGrowth - how often and by how much replans lengthen the path (detours), for PECC-cal's reserve.
+
+PerMetreSpread - how much the measured J/m varies from stretch to stretch of the route, for PECC-cal's
+    chance constraint (CalibratedPolicy.CHANCE_ALPHA).
 """
 import math
 from typing import List, Optional

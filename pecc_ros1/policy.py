@@ -219,6 +219,13 @@ class CalibratedPolicy(PeccDeltaPolicy):
     faster once RD_des is met. The Decision's objective is tau_i / (fastest RD-feasible tau) - 1 plus
     omega x epsilon; its j_per_m is e_i and its budget_j_per_m the planning E_bpm above.
 
+    The tail reserve is not held where it only holds the robot back: the fastest RD-feasible pair is
+    taken from the start if it fits E_avail + BUDGET_AIM x E_b over d_r and the expected detours with
+    FASTEST_MARGIN to spare (FASTEST_START), and held until a decision first finds it does not; later, it is taken whenever it
+    fits that path with ENDGAME_MARGIN to spare (ENDGAME_FASTEST: a reserve kept then would go unspent,
+    as no pair spends faster). ENDGAME_M (no tail reserve in the last metres) and CHANCE_ALPHA (the
+    reserve as a chance constraint on the detours' and the per-metre energy's spread) are off.
+
     The reserve for detours fades as the goal nears (fewer metres left for obstacles to appear on),
     so the task ends close to its budget. Hysteresis: a new pair replaces the current one only when
     the current one no longer fits E_bpm, or the new one is faster by more than cal_hysteresis (a
@@ -244,7 +251,7 @@ class CalibratedPolicy(PeccDeltaPolicy):
     # start wherever it fits the path expected with FASTEST_MARGIN to spare, and holds it while it does;
     # 0: off. The path expected: d_r and FASTEST_DETOURS of the expected detours (no tail reserve).
     FASTEST_START = 1.0
-    FASTEST_MARGIN = 0.0
+    FASTEST_MARGIN = 0.03
     FASTEST_DETOURS = 1.0
     # The end game: in the last ENDGAME_M metres no tail reserve, and ENDGAME_AIM instead of BUDGET_AIM
     # (0: off); the detours still possible there are few, and the reserve kept would go unspent.
