@@ -217,14 +217,16 @@ class CalibratedPolicy(PeccDeltaPolicy):
     This is PECC's problem (Eq. 1-7) with its time terms replaced by the learnt travel time: the
     paper's normalised f and s_max terms would also buy CPU frequency that does not make the robot
     faster once RD_des is met. The Decision's objective is tau_i / (fastest RD-feasible tau) - 1 plus
-    omega x epsilon; its j_per_m is e_i and its budget_j_per_m the planning E_bpm above.
+    omega x epsilon; its j_per_m is e_i and its budget_j_per_m the planning E_bpm above (the E_bpm
+    of the path expected, for the fastest pair taken as below).
 
     The tail reserve is not held where it only holds the robot back: the fastest RD-feasible pair is
     taken from the start if it fits E_avail + BUDGET_AIM x E_b over d_r and the expected detours with
-    FASTEST_MARGIN to spare (FASTEST_START), and held until a decision first finds it does not; later, it is taken whenever it
-    fits that path with ENDGAME_MARGIN to spare (ENDGAME_FASTEST: a reserve kept then would go unspent,
-    as no pair spends faster). ENDGAME_M (no tail reserve in the last metres) and CHANCE_ALPHA (the
-    reserve as a chance constraint on the detours' and the per-metre energy's spread) are off.
+    FASTEST_MARGIN to spare (FASTEST_START), and held until a decision first finds it does not; later,
+    it is taken whenever it fits that path with ENDGAME_MARGIN to spare (ENDGAME_FASTEST: a reserve kept
+    then would go unspent, as no pair spends faster). ENDGAME_M (no tail reserve in the last metres)
+    and CHANCE_ALPHA (the reserve as a chance constraint on the detours' and the per-metre energy's
+    spread) are off.
 
     The reserve for detours fades as the goal nears (fewer metres left for obstacles to appear on),
     so the task ends close to its budget. Hysteresis: a new pair replaces the current one only when
