@@ -111,10 +111,10 @@ class RealStackDwaTest(unittest.TestCase):
         statuses = [status for status in world.statuses_between(start_s, end_s)
                     if status.task_active and math.isfinite(status.remaining_distance_m)]
         self.assertTrue(statuses)
-        # The first d_r is a plan's length from the start (a plan of those come so far: the first status
-        # may follow a replan).
+        # The first d_r is a plan's length from the start: one of those come so far (the first status may
+        # follow a replan; the plan may reach this test a moment after pecc_node).
         first = statuses[0]
-        lengths_m = world.plan_lengths_before_m(first.header.stamp.to_sec(), start_s)
+        lengths_m = world.plan_lengths_before_m(first.header.stamp.to_sec() + 1.0, start_s)   # (ours may lag)
         driven_m = world.driven_m(start_s, first.header.stamp.to_sec())
         self.assertTrue(any(abs(first.remaining_distance_m + driven_m - length_m) < 0.05 * length_m
                             for length_m in lengths_m), (first.remaining_distance_m, driven_m, lengths_m))
