@@ -130,7 +130,8 @@ class SimDemoTest(unittest.TestCase):
         self.assertEqual(status, 0)
         launch = os.path.join(rospkg.RosPack().get_path('pecc_ros1'), 'launch', 'sim_demo.launch')
         # (an <arg value=...> is the launch file's own, not the caller's)
-        names = [arg.get('name') for arg in ElementTree.parse(launch).getroot().findall('arg') if arg.get('value') is None]
+        names = [arg.get('name') for arg in ElementTree.parse(launch).getroot().findall('arg')
+                 if arg.get('value') is None]
         listed = [line.split()[0] for line in out.splitlines() if line.startswith('  ')]
         self.assertEqual(listed, [name for name in names if name != 'demo_client_required'])
 
