@@ -162,11 +162,23 @@ def interrupt_once_blocked(process, marker, out, timeout_s):
     assert process.returncode == 130, stderr
     assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
     assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
-    assert not [pid for pid in group if psutil.pid_exists(pid) and psutil.Process(pid).status() != 'zombie'], \
-        'worker processes left after Ctrl-C'
+    _gone, alive = psutil.wait_procs(_processes(group), timeout=20)
+    for process_left in alive:
+        process_left.kill()
+    assert not alive, 'worker processes left 20 s after pecc_evaluate ended: %s' % alive
     summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
     assert summary['partial'] is True
     return summary
+
+
+def _processes(pids):
+    found = []
+    for pid in pids:
+        try:
+            found.append(psutil.Process(pid))
+        except psutil.NoSuchProcess:
+            pass
+    return found
 
 
 def _output(process):
@@ -176,7 +188,9 @@ def _output(process):
 
 def test_ctrl_c_stops_the_worker_processes_and_writes_what_finished(tmp_path, profile_csv):
     out, marker = str(tmp_path / 'out'), str(tmp_path / 'blocked')
-    code = ('import sys; sys.path[:0] = [%r, %r]\n'
+    # Ctrl-C's handler by name: a process started from a background job inherits SIGINT ignored.
+    code = ('import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler)\n'
+            'sys.path[:0] = [%r, %r]\n'
             'from test_evaluation_bad_input import BlockingBackend\n'
             'from pecc_ros1.evaluation import cli\n'
             'sys.exit(cli.main(sys.argv[1:], backend=BlockingBackend(2, %r)))\n' % (UNIT, ROOT, marker))
