@@ -9,7 +9,6 @@ import sys
 import threading
 import time
 
-import psutil
 import pytest
 
 from pecc_ros1.evaluation import cli, report
@@ -149,12 +148,12 @@ def interrupt_once_blocked(process, marker, out, timeout_s):
     while not os.path.exists(marker) and process.poll() is None and time.time() < deadline:
         time.sleep(0.02)
     assert os.path.exists(marker), (process.poll(), _output(process))
-    group = [child.pid for child in psutil.Process(process.pid).children(recursive=True)]
+    group = [pid for pid in _group_pids(process.pid) if pid != process.pid]
     os.killpg(process.pid, signal.SIGINT)
     try:
         process.wait(timeout_s)
     except subprocess.TimeoutExpired:
-        left = [(p.pid, p.status(), p.cmdline()[:3]) for p in psutil.Process(process.pid).children(recursive=True)]
+        left = _group_pids(process.pid)
         os.killpg(process.pid, signal.SIGKILL)
         raise AssertionError('pecc_evaluate still running %.0f s after Ctrl-C; its children %s; %s'
                              % (timeout_s, left, _output(process)))
@@ -162,23 +161,46 @@ def interrupt_once_blocked(process, marker, out, timeout_s):
     assert process.returncode == 130, stderr
     assert 'Traceback' not in stderr and 'KeyboardInterrupt' not in stderr, stderr
     assert 'pecc_evaluate: interrupted: the runs that finished are in %s, marked partial' % out in stderr
-    _gone, alive = psutil.wait_procs(_processes(group), timeout=20)
-    for process_left in alive:
-        process_left.kill()
+    alive = _wait_gone(group, 20.0)
+    for pid in alive:
+        os.kill(pid, signal.SIGKILL)
     assert not alive, 'worker processes left 20 s after pecc_evaluate ended: %s' % alive
     summary = json.load(io.open(os.path.join(out, report.SUMMARY_JSON), encoding='utf-8'))
     assert summary['partial'] is True
     return summary
 
 
-def _processes(pids):
-    found = []
-    for pid in pids:
+def _group_pids(group_id):
+    """The live processes of a process group (Linux /proc; zombies, which hold nothing, left out)."""
+    pids = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
         try:
-            found.append(psutil.Process(pid))
-        except psutil.NoSuchProcess:
-            pass
-    return found
+            with io.open('/proc/%s/stat' % entry) as stream:
+                fields = stream.read().rsplit(')', 1)[1].split()
+        except (IOError, OSError):
+            continue
+        if int(fields[2]) == group_id and fields[0] != 'Z':
+            pids.append(int(entry))
+    return pids
+
+
+def _wait_gone(pids, timeout_s):
+    """The pids still alive after waiting up to timeout_s for them to end."""
+    deadline = time.time() + timeout_s
+    alive = list(pids)
+    while alive and time.time() < deadline:
+        time.sleep(0.1)
+        alive = [pid for pid in alive if pid in _group_pids(_group_of(pid))]
+    return alive
+
+
+def _group_of(pid):
+    try:
+        return os.getpgid(pid)
+    except OSError:
+        return -1
 
 
 def _output(process):
