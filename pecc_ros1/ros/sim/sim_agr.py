@@ -104,7 +104,8 @@ class SimAgrNode(SimRobotNode):
         self._pending_goal = None  # type: Optional[tuple]
         self._goal_frame_ok = (self.global_frame.lstrip('/'), self.odom_frame.lstrip('/'), '')
         self._make_publishers()
-        self.plan_pub = rospy.Publisher(self.plan_topic, Path, queue_size=4)
+        # Two copies a plan, a plan per detour: a queue that outlasts a starved writer's second, as the others.
+        self.plan_pub = rospy.Publisher(self.plan_topic, Path, queue_size=self._wall_second_of(4.0))
         action = '/' + self.action_name.strip('/')
         self.current_goal_pub = rospy.Publisher(action + '/current_goal', PoseStamped, queue_size=2)
         self.goal_pub = rospy.Publisher(action + '/goal', MoveBaseActionGoal, queue_size=2)
