@@ -29,6 +29,8 @@ APT_PACKAGES=(
   libgeometry-msgs-dev python3-geometry-msgs ros-nav-msgs python3-nav-msgs ros-sensor-msgs
   python3-sensor-msgs ros-move-base-msgs python3-move-base-msgs python3-actionlib python3-tf2-ros
   python3-diagnostic-updater ros-visualization-msgs python3-visualization-msgs python3-venv cmake g++ make
+  # sim_agr under the real move_base reads its global costmap's updates (pecc_ros1/ros/sim/real_stack.py)
+  ros-map-msgs python3-map-msgs
   # the RViz screenshot rostest (test/ros/pecc_markers_rviz.test): RViz on a virtual display, ImageMagick's import
   rviz xvfb xauth imagemagick
 )

@@ -11,23 +11,30 @@ ROS API (in addition to what sim_agr publishes in either mode: /clock, /odom, /t
   Subscribed  /cmd_vel (geometry_msgs/Twist); <~dwa_namespace>/parameter_updates
               (dynamic_reconfigure/Config: max_vel_x, and max_vel_trans where the planner has it);
               /move_base/goal (MoveBaseActionGoal) and /move_base/result (MoveBaseActionResult): a task
-              is what move_base was given, from its goal to its result
+              is what move_base was given, from its goal to its result; its global costmap
+              (<move_base>/global_costmap/costmap and costmap_updates), to see the static map back
+              after a reset
   Published   /map (nav_msgs/OccupancyGrid, latched; again when a reset brings another seed's world);
               /scan (sensor_msgs/LaserScan, ~scan_beams over a full turn at ~scan_rate_hz, ray-cast
               against the walls, the map's obstacles and the seed's unknown ones)
   Services    ~reset (std_srvs/Trigger): the robot back at the route's start, standing, ~seed read
               again; it answers once odom and tf have shown the new pose for RESET_SETTLE_S of sim time,
               after move_base's clear_costmaps (~clear_costmaps_service) so that the next run
-              does not start out knowing the last one's obstacles
+              does not start out knowing the last one's obstacles, and once the global costmap holds
+              the static map again (clear_costmaps empties every layer, the static one included, until
+              it has the map anew: a goal sent before would be planned straight through the walls)
   Parameters  ~corridor_half_width_m (1.5), ~map_resolution_m (0.1), ~blocked_at_m (-1: none; an arc
               along the route where a wall blocks the corridor with no way around), ~scan_rate_hz (10),
               ~scan_beams (360), ~scan_range_max_m (12), ~cmd_vel_topic (/cmd_vel)
 """
+import threading
 import time
+from typing import Optional
 
 import rospy
 from dynamic_reconfigure.msg import Config
 from geometry_msgs.msg import Twist
+from map_msgs.msg import OccupancyGridUpdate
 from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import Float64
@@ -47,6 +54,8 @@ RESULT_OUTCOMES = {2: 'preempted', 3: 'succeeded', 4: 'aborted', 5: 'rejected', 
 CAP_PARAMETERS = ('max_vel_x', 'max_vel_trans')   # DWA bounds its speed by both; TrajectoryPlanner has the first
 CLEAR_COSTMAPS_WAIT_S = 5.0
 RESET_SETTLE_S = 0.5          # sim time the new pose is on odom and tf before ~reset answers
+STATIC_MAP_WAIT_S = 10.0      # wall time ~reset waits for the static map back in the global costmap
+LETHAL = 100                  # costmap_2d's LETHAL_OBSTACLE as published on an OccupancyGrid (a wall)
 
 
 class RealStackAgrNode(SimRobotNode):
@@ -77,6 +86,10 @@ class RealStackAgrNode(SimRobotNode):
         rospy.Subscriber(self.dwa_namespace.rstrip('/') + '/parameter_updates', Config, self._on_planner_config)
         rospy.Subscriber(action + '/goal', MoveBaseActionGoal, self._on_goal)
         rospy.Subscriber(action + '/result', MoveBaseActionResult, self._on_result)
+        self._static_map_seen = threading.Condition()
+        self._static_map_count = 0   # global costmap messages that held the whole map with its walls
+        rospy.Subscriber(action + '/global_costmap/costmap', OccupancyGrid, self._on_global_costmap)
+        rospy.Subscriber(action + '/global_costmap/costmap_updates', OccupancyGridUpdate, self._on_global_costmap)
         self.reset_service = rospy.Service('~reset', Trigger, self._on_reset)
         self._start_clock_schedules()
         self._schedules['scan'] = _Schedule(self.scan_rate_hz)
@@ -122,6 +135,17 @@ class RealStackAgrNode(SimRobotNode):
             summary = self.session.end_task(outcome)
         self._task_finished(summary)
 
+    def _on_global_costmap(self, message):
+        # A full grid (OccupancyGrid) or an update (OccupancyGridUpdate) that spans the whole map and holds
+        # walls: the static layer's map is in the global costmap.
+        size = (message.info.width, message.info.height) if hasattr(message, 'info') else (message.width,
+                                                                                           message.height)
+        world = self.session.world
+        if size == (world.width_cells, world.height_cells) and LETHAL in message.data:
+            with self._static_map_seen:
+                self._static_map_count += 1
+                self._static_map_seen.notify_all()
+
     def _on_reset(self, _request):
         try:
             seed = params.get('seed', self.session.seed, check_int)
@@ -137,18 +161,36 @@ class RealStackAgrNode(SimRobotNode):
         # find it arrived: the reply waits until odom and tf have shown the new pose for a while.
         while self.session.time_s < reset_s + RESET_SETTLE_S and not rospy.is_shutdown():
             time.sleep(0.01)
-        cleared = self._clear_costmaps()
+        with self._static_map_seen:
+            seen_before = self._static_map_count
+        failure = self._clear_costmaps()
+        cleared = ('costmaps not cleared (%s: %s)' % (self.clear_costmaps_service, failure) if failure
+                   else 'costmaps cleared' + self._wait_for_static_map(seen_before))
         rospy.loginfo('sim_agr: reset: %s; %s', message, cleared)
         return TriggerResponse(True, '%s; %s' % (message, cleared))
 
     def _clear_costmaps(self):
-        # type: () -> str
+        # type: () -> Optional[Exception]
+        """Calls move_base's clear_costmaps: None, or the error."""
         try:
             rospy.wait_for_service(self.clear_costmaps_service, CLEAR_COSTMAPS_WAIT_S)
             rospy.ServiceProxy(self.clear_costmaps_service, Empty)()
         except (rospy.ROSException, rospy.ServiceException) as error:
-            return 'costmaps not cleared (%s: %s)' % (self.clear_costmaps_service, error)
-        return 'costmaps cleared'
+            return error
+        return None
+
+    def _wait_for_static_map(self, seen_before):
+        # type: (int) -> str
+        start = time.time()
+        with self._static_map_seen:
+            while self._static_map_count == seen_before and not rospy.is_shutdown():
+                left_s = STATIC_MAP_WAIT_S - (time.time() - start)
+                if left_s <= 0.0:
+                    rospy.logwarn('sim_agr: reset: the global costmap has not shown the static map again within '
+                                  '%.0f s of clear_costmaps: the next plan may cross walls', STATIC_MAP_WAIT_S)
+                    return ', static map not seen again in the global costmap'
+                self._static_map_seen.wait(min(left_s, 0.1))
+        return ', static map back in the global costmap after %.2f s' % (time.time() - start)
 
     # ------------------------------------------------------------------ the clock loop's hooks
     def _handle_requests(self):
