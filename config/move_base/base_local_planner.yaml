@@ -14,7 +14,7 @@ TrajectoryPlannerROS:
   acc_lim_x: 1.5              # the sim's motor ramp
   acc_lim_y: 0.0
   acc_lim_theta: 3.2
-  xy_goal_tolerance: 0.1
+  xy_goal_tolerance: 0.3       # as DWAPlannerROS's (dwa_local_planner.yaml says why)
   yaw_goal_tolerance: 0.3
   latch_xy_goal_tolerance: true
   prune_plan: true

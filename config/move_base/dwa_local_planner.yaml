@@ -18,7 +18,10 @@ DWAPlannerROS:
   acc_lim_trans: 1.5
   trans_stopped_vel: 0.05     # the sim's stopped_speed_mps
   theta_stopped_vel: 0.1
-  xy_goal_tolerance: 0.1
+  # The planner stops once inside this, and sim_agr obeys /cmd_vel one e2e latency (up to 0.52 s) late:
+  # at 0.1 m the robot ran 0.5-0.8 m past, and as every new plan (1 Hz) resets the latch below, it turned
+  # and drove back, 8 s of a 29 m task (docs/testing.md, what the stand-in does differently).
+  xy_goal_tolerance: 0.3
   yaw_goal_tolerance: 3.15    # any heading: the stand-in does not simulate the goal's orientation either
   latch_xy_goal_tolerance: true
   prune_plan: true

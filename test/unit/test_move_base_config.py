@@ -148,6 +148,9 @@ def test_names_in_reads_a_cpp_receivers_calls_only():
     assert names_in(text, 'x.cpp', 'source_node', 'searchParam') == {'c'}
 
 
+REAL_STACK_GOAL_TOLERANCE_M = 0.3
+
+
 def test_the_robot_limits_are_the_simulated_agrs():
     params = SimParams()
     dwa = load('dwa_local_planner.yaml')['DWAPlannerROS']
@@ -156,7 +159,9 @@ def test_the_robot_limits_are_the_simulated_agrs():
         assert limits['max_vel_x'] == 1.0
         assert limits['acc_lim_x'] == params.acc_lim_mps2
         assert limits['max_vel_theta'] == params.turn_rate_max_radps
-        assert limits['xy_goal_tolerance'] == params.goal_tolerance_m
+        # Wider than the stand-in's: the real planners stop only once inside it, one e2e latency late
+        # (config/move_base/dwa_local_planner.yaml), and each new plan resets their latch.
+        assert limits['xy_goal_tolerance'] == REAL_STACK_GOAL_TOLERANCE_M > params.goal_tolerance_m
     assert dwa['max_vel_trans'] == dwa['max_vel_x']
     assert dwa['min_vel_trans'] == params.min_vel_trans_mps
     assert dwa['max_vel_y'] == dwa['min_vel_y'] == 0.0 and not trajectory['holonomic_robot']
