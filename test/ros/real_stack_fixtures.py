@@ -4,7 +4,8 @@
   pecc_node's ~status, the global planner's plan, sim_agr's finished tasks, /rosout lines of move_base;
 - drive(): one goal to move_base through actionlib, after sim_agr's ~reset when asked;
 - controller_rate(): how many of move_base's control cycles reached /cmd_vel over a stretch of sim time;
-- path_length_m() and driven_m(): lengths of a plan and of the odometry track.
+- path_length_m(), remaining_m() and driven_m(): lengths of a plan, of what is left of it from a pose,
+  and of the odometry track; d_r_errors_m(): pecc_node's d_r against the plan in force and odom.
 """
 import json
 import math
@@ -37,6 +38,13 @@ def wait_for(predicate, timeout_s, what):
 
 def path_length_m(points_xy):
     return sum(math.hypot(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in zip(points_xy[:-1], points_xy[1:]))
+
+
+def remaining_m(points_xy, pose_xy):
+    """The plan's length from its point nearest to pose_xy to its end."""
+    nearest = min(range(len(points_xy)), key=lambda i: math.hypot(points_xy[i][0] - pose_xy[0],
+                                                                  points_xy[i][1] - pose_xy[1]))
+    return path_length_m(points_xy[nearest:])
 
 
 class RealStackObserver(object):
@@ -154,28 +162,36 @@ class RealStackObserver(object):
         with self.lock:
             return [path_length_m(points) for arrival, _stamp, points in self.plans if start_s <= arrival <= stamp_s]
 
-    def d_r_steps_m(self, start_s, end_s, margin_s=0.25):
-        """(fall of d_r, distance odom drove) over each stretch of the task between two plans: pecc_node's
-        statuses grouped by the plan then in force, leaving out those less than margin_s (a control period
-        and some) after a plan's arrival, which may still hold the plan before it."""
-        statuses = [status for status in self.statuses_between(start_s, end_s)
-                    if status.task_active and math.isfinite(status.remaining_distance_m)]
+    def pose_at(self, stamp_s):
+        """Odom's (x, y) at stamp_s, interpolated between the two odom messages around it (None outside)."""
         with self.lock:
-            arrivals = [arrival for arrival, _stamp, _points in self.plans if start_s <= arrival <= end_s]
-        stretches = {}
-        for status in statuses:
+            track = list(self.odom)
+        for (t0, x0, y0, _v0), (t1, x1, y1, _v1) in zip(track[:-1], track[1:]):
+            if t0 <= stamp_s <= t1:
+                weight = 0.0 if t1 == t0 else (stamp_s - t0) / (t1 - t0)
+                return x0 + weight * (x1 - x0), y0 + weight * (y1 - y0)
+        return None
+
+    def d_r_errors_m(self, start_s, end_s, margin_s=0.5):
+        """Per active status of pecc_node: (its stamp - start_s, |its d_r - the d_r this test computes| [m],
+        its d_r), the test's d_r the length of the plan in force from its point nearest to odom's pose at the
+        status's stamp (plans are points 0.05 m apart). Any plan that arrived within margin_s of the stamp
+        may be in force, besides the last one before: pecc_node reads a plan's raw bytes, while this
+        test's subscriber deserialises hundreds of poses first, and stamps the arrival after."""
+        with self.lock:
+            plans = [(arrival, points) for arrival, _stamp, points in self.plans if start_s <= arrival <= end_s]
+        errors = []
+        for status in self.statuses_between(start_s, end_s):
             stamp = status.header.stamp.to_sec()
-            if any(0.0 <= stamp - arrival < margin_s for arrival in arrivals):
+            pose = self.pose_at(stamp)
+            if not (status.task_active and math.isfinite(status.remaining_distance_m)) or pose is None:
                 continue
-            plan_index = sum(1 for arrival in arrivals if arrival < stamp)
-            stretches.setdefault(plan_index, []).append(status)
-        steps = []
-        for group in stretches.values():
-            if len(group) >= 2:
-                first, last = group[0], group[-1]
-                steps.append((first.remaining_distance_m - last.remaining_distance_m,
-                              self.driven_m(first.header.stamp.to_sec(), last.header.stamp.to_sec())))
-        return steps
+            candidates = [points for arrival, points in plans if arrival <= stamp - margin_s][-1:] + [
+                points for arrival, points in plans if abs(arrival - stamp) < margin_s]
+            if candidates:
+                errors.append((stamp - start_s, min(abs(status.remaining_distance_m - remaining_m(points, pose))
+                                                    for points in candidates), status.remaining_distance_m))
+        return errors
 
     def controller_rate(self, start_s, end_s):
         """Commands move_base published per second of sim time between start_s and end_s."""

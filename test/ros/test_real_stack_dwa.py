@@ -1,17 +1,20 @@
 #!/usr/bin/env python3
-"""rostest on the real move_base, NavfnROS + DWAPlannerROS (real_stack_dwa.test; route RS, seed 4).
+"""rostest on the real move_base, NavfnROS + DWAPlannerROS (real_stack_dwa.test; route RS, seed 9).
 
-The task: RS's first two legs, start to its second corner (29 m; two unknown obstacles the map lacks,
-each a sidestep: the plan grows around them). In order:
+The task: RS's first two legs, start to its second corner (29 m of route, a 24.7 m first plan; a blocking
+obstacle the map lacks on the second leg, whose detour the first plan already takes). Seed 4's sidesteps
+near the corner made the fast pairs' runs abort now and then (DWA, a model latency late, found no
+trajectory clear of the obstacle, and rotate recovery could not turn). In order:
 1. pecc_node's cap is DWAPlannerROS's max_vel_x and max_vel_trans; move_base's commands obey a lowered cap
    within a control cycle and odom's speed within a cycle, the model latency and the drive's ramp;
    move_base kept its controller_frequency at this speed-up;
 2. d_r follows the real Navfn plan (each plan twice, the second with the goal appended): it starts at the
-   first plan's length, and between two plans it falls by the distance odom drove;
+   first plan's length, and at every status it is the plan in force's length from odom's pose;
 3. ~estimate goes through the real /move_base/make_plan idle, and meets its refusal during a task;
 4. EE, PECC-0, PECC-delta and PECC-cal on the task at 1.15 x EE's energy: each reaches the goal with its
-   budget, metered within -1 % and +5 % of the truth (dropped regeneration); RTT and EBU are printed and kept in
-   $ROS_HOME/pecc_real_stack_controllers.json (PECC-cal's own targets there are not met yet).
+   budget, metered within -1 % and +5 % of the truth (dropped regeneration), PECC-cal within EBU 1.02; RTT and
+   EBU are printed and kept in $ROS_HOME/pecc_real_stack_controllers.json (PECC-cal's time target there, within
+   1 % of PECC-delta's, is not met yet).
 """
 import json
 import math
@@ -39,6 +42,7 @@ LOW_CAP_MPS = 0.48    # on the profile's grid (0.4 to 2.4 by 0.04): mode fixed t
 HIGH_CAP_MPS = 0.88
 BUDGET_FACTOR = 1.15
 SLACK_S = 0.2   # a subscriber's arrival stamp can trail the truth by ~0.1 s of sim time at speed-up 2
+CONTROL_PERIOD_S = 0.2   # pecc_node's ~control_rate_hz 5
 
 
 class RealStackDwaTest(unittest.TestCase):
@@ -118,12 +122,13 @@ class RealStackDwaTest(unittest.TestCase):
         driven_m = world.driven_m(start_s, first.header.stamp.to_sec())
         self.assertTrue(any(abs(first.remaining_distance_m + driven_m - length_m) < 0.05 * length_m
                             for length_m in lengths_m), (first.remaining_distance_m, driven_m, lengths_m))
-        # Between two plans (move_base replans every second) d_r falls by what odom drove: summed over the
-        # task's stretches (one may straddle a replan pecc_node took in before this test saw it).
-        steps = world.d_r_steps_m(start_s, end_s)
-        self.assertGreater(len(steps), 5)
-        total_m = sum(driven_m for _fallen_m, driven_m in steps)
-        self.assertAlmostEqual(sum(fallen_m for fallen_m, _driven_m in steps), total_m, delta=0.1 * total_m)
+        # Each status's d_r is the plan in force's length from odom's pose, to within what the robot drives in
+        # a control period and some: the status carries the last control tick's d_r, up to 0.2 s old.
+        errors = world.d_r_errors_m(start_s, end_s)
+        self.assertGreater(len(errors), 20)
+        tolerance_m = HIGH_CAP_MPS * (CONTROL_PERIOD_S + SLACK_S)
+        worst = max(errors, key=lambda item: item[1])
+        self.assertLessEqual(worst[1], tolerance_m, '(t [s], error [m], d_r [m]) of the worst status: %r' % (worst,))
         self.assertGreater(record['plans'], 2, 'move_base replanned at planner_frequency')
         last = statuses[-1]
         self.assertLess(last.remaining_distance_m, 1.0)
@@ -194,13 +199,14 @@ class RealStackDwaTest(unittest.TestCase):
         for run in runs.values():
             run['ebu'] = run['energy_j'] / budget_j
             run['rtt'] = runs['ee']['duration_s'] / run['duration_s']
-        print('real move_base, RS seed 4 to (%.0f, %.0f), budget %.1f J (1.15 x EE):\n%s'
+        print('real move_base, RS seed 9 to (%.0f, %.0f), budget %.1f J (1.15 x EE):\n%s'
               % (GOAL_XY[0], GOAL_XY[1], budget_j, json.dumps(runs, indent=1, sort_keys=True)))
         out_dir = os.environ.get('ROS_HOME', os.path.expanduser('~/.ros'))
         with open(os.path.join(out_dir, 'pecc_real_stack_controllers.json'), 'w') as handle:
             json.dump({'budget_j': budget_j, 'runs': runs}, handle, indent=1, sort_keys=True)
-        # PECC-cal's targets here (EBU <= 1.02, within 1 % of PECC-delta's time) are not met yet: the figures
-        # are printed and kept, not asserted (docs/results.md, PECC on the real move_base).
+        # PECC-cal may not overrun. Its time target (within 1 % of PECC-delta's) is not met yet: printed and
+        # kept, not asserted (docs/results.md, PECC on the real move_base).
+        self.assertLessEqual(runs['pecc_cal']['ebu'], 1.02)
         for mode, run in runs.items():
             self.assertGreater(run['distance_m'], 0.9 * rs.path_length_m([ROUTE.waypoints_xy_m[0], GOAL_XY]), mode)
             # The sim's MOTORS rail goes negative while DWA brakes hard (regeneration); pecc_node drops such

@@ -2,7 +2,7 @@
 """rostest on the real move_base when things go wrong (real_stack_faults.test; RS, seed 9, a wall across
 the corridor at 50 m with no way around, move_base respawned by roslaunch).
 
-1. A blocking obstacle the map lacks (seed 9's, on RS's second leg): the plan grows around it; the
+1. A blocking obstacle the map lacks (seed 9's second, on RS's third leg): the plan grows around it; the
    ledger, d_r and the budget flags stay true through it.
 2. The wall: recovery behaviours run, move_base aborts; the task ends in the ledger as aborted, with its
    measured energy (within 2 % of the simulator's truth).
@@ -30,6 +30,10 @@ import real_stack_fixtures as rs
 
 ROUTE = get_route('RS')
 CORNER_XY = tuple(float(value) for value in ROUTE.waypoints_xy_m[2])    # 29 m: past seed 9's first obstacle
+# 47 m, before the wall: past seed 9's second blocking obstacle, on the straight third leg, where its detour
+# (4 m aside) makes the path longer. The first one's, near the second corner, is no longer than the plan
+# the map already gives.
+THIRD_CORNER_XY = tuple(float(value) for value in ROUTE.waypoints_xy_m[3])
 GOAL_XY = tuple(float(value) for value in ROUTE.waypoints_xy_m[-1])     # beyond the wall at 50 m
 CAP_MPS = 0.88
 
@@ -79,7 +83,7 @@ class RealStackFaultsTest(unittest.TestCase):
 
     def test_1_the_plan_grows_around_an_unknown_obstacle_and_the_figures_stay_true(self):
         world = self.world
-        outcome, start_s, end_s = world.drive(CORNER_XY)
+        outcome, start_s, end_s = world.drive(THIRD_CORNER_XY)
         self.assertEqual(outcome, 'succeeded')
         truth = world.sim_task(start_s)
         record = self.ledger(truth['task_id'])
