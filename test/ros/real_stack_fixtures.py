@@ -17,7 +17,7 @@ import rospy
 from actionlib_msgs.msg import GoalStatus
 from dynamic_reconfigure.client import Client
 from geometry_msgs.msg import Twist
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from move_base_msgs.msg import MoveBaseAction, MoveBaseActionFeedback, MoveBaseGoal
 from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Log
 from std_msgs.msg import String
@@ -56,6 +56,7 @@ class RealStackObserver(object):
         self.plans = []       # (arrival sim time, stamp, [(x, y)])
         self.tasks = {}       # sim_agr's ~last_task by task id
         self.move_base_log = []   # (sim time, level, text)
+        self.feedback = []    # (arrival sim time, x, y): move_base's base_position, a pose pecc_node may use
         self.planner_server = planner_server
         rospy.Subscriber('/odom', Odometry, self._on_odom)
         rospy.Subscriber('/cmd_vel', Twist, self._on_cmd_vel)
@@ -63,6 +64,7 @@ class RealStackObserver(object):
         rospy.Subscriber(plan_topic, Path, self._on_plan)
         rospy.Subscriber('/sim_agr/last_task', String, self._on_task)
         rospy.Subscriber('/rosout', Log, self._on_log)
+        rospy.Subscriber('/move_base/feedback', MoveBaseActionFeedback, self._on_feedback)
         wait_for(lambda: rospy.get_time() > 0.0, 60.0, 'the sim clock')
         self.move_base = actionlib.SimpleActionClient('move_base', MoveBaseAction)
         if not self.move_base.wait_for_server(rospy.Duration(120.0)):
@@ -75,6 +77,11 @@ class RealStackObserver(object):
         with self.lock:
             self.odom.append((message.header.stamp.to_sec(), message.pose.pose.position.x,
                               message.pose.pose.position.y, message.twist.twist.linear.x))
+
+    def _on_feedback(self, message):
+        position = message.feedback.base_position.pose.position
+        with self.lock:
+            self.feedback.append((rospy.get_time(), position.x, position.y))
 
     def _on_cmd_vel(self, message):
         with self.lock:
@@ -172,25 +179,39 @@ class RealStackObserver(object):
                 return x0 + weight * (x1 - x0), y0 + weight * (y1 - y0)
         return None
 
-    def d_r_errors_m(self, start_s, end_s, margin_s=0.5):
+    def poses_pecc_may_use(self, stamp_s, age_s):
+        """The poses pecc_node may have computed a status's d_r from: odom's at stamp_s (tf's truth), and
+        move_base's feedback base_positions that arrived up to age_s before it, with the last one before
+        those (on Python 3 without tf2, pecc_node's pose is the feedback's, as old as move_base's last
+        control cycle, which a slow replan can hold up)."""
+        poses = [] if self.pose_at(stamp_s) is None else [self.pose_at(stamp_s)]
+        with self.lock:
+            feedback = [(arrival, x, y) for arrival, x, y in self.feedback if arrival <= stamp_s]
+        recent = [(x, y) for arrival, x, y in feedback if arrival >= stamp_s - age_s]
+        older = [(x, y) for arrival, x, y in feedback if arrival < stamp_s - age_s][-1:]
+        return poses + older + recent
+
+    def d_r_errors_m(self, start_s, end_s, age_s, margin_s=0.5):
         """Per active status of pecc_node: (its stamp - start_s, |its d_r - the d_r this test computes| [m],
-        its d_r), the test's d_r the length of the plan in force from its point nearest to odom's pose at the
-        status's stamp (plans are points 0.05 m apart). Any plan that arrived within margin_s of the stamp
-        may be in force, besides the last one before: pecc_node reads a plan's raw bytes, while this
-        test's subscriber deserialises hundreds of poses first, and stamps the arrival after."""
+        its d_r), the test's d_r the length of the plan in force from its point nearest to a pose pecc_node
+        may have used (poses_pecc_may_use; plans are points 0.05 m apart). Any plan that arrived within
+        margin_s of the stamp may be in force, besides the last one before: pecc_node reads a plan's raw
+        bytes, while this test's subscriber deserialises hundreds of poses first, and stamps the arrival
+        after."""
         with self.lock:
             plans = [(arrival, points) for arrival, _stamp, points in self.plans if start_s <= arrival <= end_s]
         errors = []
         for status in self.statuses_between(start_s, end_s):
             stamp = status.header.stamp.to_sec()
-            pose = self.pose_at(stamp)
-            if not (status.task_active and math.isfinite(status.remaining_distance_m)) or pose is None:
+            poses = self.poses_pecc_may_use(stamp, age_s)
+            if not (status.task_active and math.isfinite(status.remaining_distance_m)) or not poses:
                 continue
             candidates = [points for arrival, points in plans if arrival <= stamp - margin_s][-1:] + [
                 points for arrival, points in plans if abs(arrival - stamp) < margin_s]
             if candidates:
                 errors.append((stamp - start_s, min(abs(status.remaining_distance_m - remaining_m(points, pose))
-                                                    for points in candidates), status.remaining_distance_m))
+                                                    for points in candidates for pose in poses),
+                               status.remaining_distance_m))
         return errors
 
     def controller_rate(self, start_s, end_s):
