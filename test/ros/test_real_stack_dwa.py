@@ -125,8 +125,8 @@ class RealStackDwaTest(unittest.TestCase):
                             for length_m in lengths_m), (first.remaining_distance_m, driven_m, lengths_m))
         # Each status's d_r is the plan in force's length from the pose pecc_node had, to within what the robot
         # drives in a control period and some: the status carries the last control tick's d_r, up to 0.2 s old.
-        # One status may be off by up to OUTLIER_M: in 1 of 8 runs one was 1.4 m off every plan and pose near
-        # it, not yet explained (docs/testing.md).
+        # One status may be off by up to OUTLIER_M: in 1 of 10 runs on seed 9 one was 1.4 m off every plan and
+        # pose near it, not yet explained (docs/testing.md).
         errors = world.d_r_errors_m(start_s, end_s, age_s=CONTROL_PERIOD_S + SLACK_S)
         self.assertGreater(len(errors), 20)
         tolerance_m = HIGH_CAP_MPS * (CONTROL_PERIOD_S + SLACK_S)
