@@ -184,7 +184,8 @@ class RealStackObserver(object):
         move_base's feedback base_positions that arrived up to age_s before it, with the last one before
         those (on Python 3 without tf2, pecc_node's pose is the feedback's, as old as move_base's last
         control cycle, which a slow replan can hold up)."""
-        poses = [] if self.pose_at(stamp_s) is None else [self.pose_at(stamp_s)]
+        truth = self.pose_at(stamp_s)
+        poses = [] if truth is None else [truth]
         with self.lock:
             feedback = [(arrival, x, y) for arrival, x, y in self.feedback if arrival <= stamp_s]
         recent = [(x, y) for arrival, x, y in feedback if arrival >= stamp_s - age_s]
