@@ -183,10 +183,15 @@ class SimAgrTest(unittest.TestCase):
         self.assertLess(math.hypot(feedback[-1][2] - goal_xy[0], feedback[-1][3] - goal_xy[1]), 0.5)
         # plans: each twice, back to back, the second with the goal pose appended (as NavfnROS's); one more
         # per unknown obstacle; a detour makes the plan longer than what was left of the previous one
-        sim_sleep(0.5)
-        with self.rec.lock:
-            plans = self.rec.plans[first_plan:]
-        self.assertEqual(len(plans), 2 * task['plan_version'])
+        # The last plan's copies may still be on their way when the result arrives: wait for them, not a while.
+        expected = 2 * task['plan_version']
+
+        def plans_since():
+            with self.rec.lock:
+                return self.rec.plans[first_plan:]
+        wait_for(lambda: len(plans_since()) >= expected, 10.0, '%d plan messages' % expected)
+        plans = plans_since()
+        self.assertEqual(len(plans), expected)
         self.assertEqual(task['plan_version'], 1 + len(unknown_obstacles(ROUTE, SEED)))
         distinct = plans[::2]
         self.assertEqual([p[1][:-1] for p in plans[1::2]], [p[1] for p in distinct])
