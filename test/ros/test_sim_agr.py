@@ -38,6 +38,7 @@ SEED = 9
 F_LOW_HZ = 1113.6e6
 F_MAX_HZ = 2265.6e6
 RAIL_TOPICS = ['/ina_publisher/%s' % rail.lower() for rail in compute.RAILS]
+LATENCY_SCANS = 12  # scans a frequency's median latency is taken over (~5 s of its 0.4-0.55 s planning cycles)
 
 
 wait_for = functools.partial(waiting.wait_for, period_s=0.02)
@@ -115,6 +116,15 @@ class Recorder(object):
         with self.lock:
             return self.odom[-1][1:3]
 
+    def odom_since(self, start):
+        """The odometry recorded from index start of self.odom on."""
+        with self.lock:
+            return self.odom[start:]
+
+    def scans_between(self, start_s, end_s):
+        with self.lock:
+            return len([stamp for stamp in self.scans if start_s <= stamp <= end_s])
+
     def latencies_between(self, start_s, end_s):
         """Scan stamp -> first command after it, for scans stamped in [start_s, end_s]."""
         with self.lock:
@@ -143,8 +153,10 @@ class SimAgrTest(unittest.TestCase):
         self.set_cap(1.6)
 
     def set_cap(self, cap_mps):
-        self.dwa.update_configuration({'max_vel_x': cap_mps, 'max_vel_trans': cap_mps})
-        sim_sleep(0.2)
+        # The stand-in sets the sim's cap in its reconfigure callback, before the service answers: the
+        # answer is the event (the configuration the callback returned), nothing to wait for after it.
+        config = self.dwa.update_configuration({'max_vel_x': cap_mps, 'max_vel_trans': cap_mps})
+        self.assertAlmostEqual(min(config['max_vel_x'], config['max_vel_trans']), cap_mps)
 
     def send(self, x_m, y_m, frame='map', feedback=None):
         goal = MoveBaseGoal()
@@ -163,6 +175,20 @@ class SimAgrTest(unittest.TestCase):
     def leg(self, dx_m, dy_m):
         x_m, y_m = self.rec.pose()
         return x_m + dx_m, y_m + dy_m
+
+    def wait_driven(self, start, distance_m):
+        """Until the odometry from index start on has the robot distance_m away from its first pose there."""
+        def driven_m():
+            odom = self.rec.odom_since(start)
+            return math.hypot(odom[-1][1] - odom[0][1], odom[-1][2] - odom[0][2]) if odom else 0.0
+        wait_for(lambda: driven_m() >= distance_m, 60.0, 'the robot %.1f m along its leg' % distance_m)
+
+    def latencies_from(self, start_s, scans, what):
+        """Scan -> command latencies of the first `scans` scans stamped from start_s on, once the last of
+        them is 1.5 s of sim time old (its command has arrived)."""
+        wait_for(lambda: self.rec.scans_between(start_s, rospy.get_time() - 1.5) >= scans, 30.0,
+                 '%d scans %s' % (scans, what))
+        return self.rec.latencies_between(start_s, rospy.get_time() - 1.5)
 
     # ------------------------------------------------------------------ the route, the plan, odom, tf
     def test_a_route_goal_succeeds_with_feedback_growing_plans_odom_tf_and_true_energy(self):
@@ -221,16 +247,22 @@ class SimAgrTest(unittest.TestCase):
     # ------------------------------------------------------------------ DWA
     def test_the_dwa_cap_caps_the_speed_at_once_and_when_raised(self):
         self.set_cap(0.4)
-        goal_id = self.send(*self.leg(0.0, 14.0))
-        sim_sleep(6.0)
         with self.rec.lock:
-            slow = [speed for _, _, _, speed in self.rec.odom[-60:]]
+            first = len(self.rec.odom)
+        goal_id = self.send(*self.leg(0.0, 14.0))
+        # Cruising: reaching 0.4 m/s takes centimetres; an uncapped robot would be far faster 2 m on.
+        self.wait_driven(first, 2.0)
+        slow = [speed for _, _, _, speed in self.rec.odom_since(first)]
         self.assertLessEqual(max(slow), 0.4 + 1e-6)
         self.assertGreater(max(slow), 0.35)
-        self.dwa.update_configuration({'max_vel_x': 1.2})   # max_vel_trans still 0.4: min() holds
-        sim_sleep(2.0)
+        config = self.dwa.update_configuration({'max_vel_x': 1.2})   # max_vel_trans still 0.4: min() holds
+        self.assertAlmostEqual(min(config['max_vel_x'], config['max_vel_trans']), 0.4)
+        raised_s = rospy.get_time()
+        sim_sleep(2.0)  # a negative check: the robot must NOT speed up, which only a span of time can show
         with self.rec.lock:
-            self.assertLessEqual(self.rec.odom[-1][3], 0.4 + 1e-6)
+            held = [speed for stamp, _, _, speed in self.rec.odom if stamp >= raised_s]
+        self.assertGreater(len(held), 10)
+        self.assertLessEqual(max(held), 0.4 + 1e-6)
         self.dwa.update_configuration({'max_vel_trans': 1.2})
         state, task = self.finish(goal_id)
         self.assertEqual(state, GoalStatus.SUCCEEDED)
@@ -249,12 +281,10 @@ class SimAgrTest(unittest.TestCase):
         try:
             goal_id = self.send(*self.leg(-25.0, 0.0))
             start_s = rospy.get_time()
-            sim_sleep(8.0)
-            fast = self.rec.latencies_between(start_s + 1.0, rospy.get_time() - 1.5)
+            fast = self.latencies_from(start_s + 1.0, LATENCY_SCANS, 'at the high frequency')
             cpufreq.set_frequency(F_LOW_HZ)
             switch_s = rospy.get_time()
-            sim_sleep(8.0)
-            slow = self.rec.latencies_between(switch_s + 1.5, rospy.get_time() - 1.5)
+            slow = self.latencies_from(switch_s + 1.5, LATENCY_SCANS, 'at the low frequency')
             state, _task = self.finish(goal_id)
             self.assertEqual(state, GoalStatus.SUCCEEDED)
             # the kernel's part: scaling_cur_freq follows what was written
@@ -276,8 +306,13 @@ class SimAgrTest(unittest.TestCase):
         # Float64 rails carry no stamp: the recorder stamps them on arrival, and one topic's receive
         # thread can wait ~50 ms of wall time (0.5 s of sim time at speed-up 10) for the GIL behind the
         # others. So the rate is counted over everything recorded since setUpClass, where that lag is
-        # small beside the span, and the means over the last 4 s only.
-        sim_sleep(4.0)
+        # small beside the span, and the means over the last 4 s only: 4 s of every rail from this test.
+        start_s = rospy.get_time()
+
+        def recorded():
+            with self.rec.lock:
+                return min(len([t for t, _ in values if t >= start_s]) for values in self.rec.rails.values())
+        wait_for(lambda: recorded() >= 4.0 * 50.0, 30.0, '4 s of every rail at 50 Hz')
         end_s = rospy.get_time()
         with self.rec.lock:
             # Messages that arrived before this process had the clock are stamped 0: not counted.
@@ -305,16 +340,21 @@ class SimAgrTest(unittest.TestCase):
 
     # ------------------------------------------------------------------ cancel, bad goals, simple goal
     def test_cancel_preempts_and_the_robot_stops(self):
+        with self.rec.lock:
+            first = len(self.rec.odom)
         goal_id = self.send(*self.leg(30.0, 0.0))
-        sim_sleep(3.0)
+        self.wait_driven(first, 1.5)
         self.move_base.cancel_goal()
         state, task = self.finish(goal_id, timeout_s=20.0)
         self.assertEqual(state, GoalStatus.PREEMPTED)
         self.assertEqual(task['outcome'], 'preempted')
         self.assertGreater(task['distance_m'], 1.0)
-        sim_sleep(0.5)
-        with self.rec.lock:
-            self.assertEqual(self.rec.odom[-1][3], 0.0)
+
+        def after_end():
+            with self.rec.lock:
+                return [speed for stamp, _, _, speed in self.rec.odom if stamp > task['end_stamp_s']]
+        stopped = wait_for(after_end, 10.0, 'odometry from after the preemption')
+        self.assertEqual(set(stopped), {0.0})
 
     def test_a_goal_in_an_unknown_frame_is_aborted(self):
         self.send(*self.leg(5.0, 0.0), frame='base_footprint')
