@@ -8,16 +8,20 @@
 - Observer: the latest /pecc/status, /diagnostics by name, /rosout lines of the node, DWA's config.
 """
 import atexit
+import http.client
 import json
 import math
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
 import threading
 import time
+import xmlrpc.client
 
+import rosgraph
 import rospkg
 import rospy
 from actionlib_msgs.msg import GoalID, GoalStatus, GoalStatusArray
@@ -74,13 +78,18 @@ LOG_DIR = os.path.join(rospkg.get_log_dir(), 'pecc_rostest')  # cleaned by `rosc
 
 
 class Process(object):
-    """A child process running one of the package's scripts; its output is kept in a file (LOG_DIR)."""
+    """A child process running one of the package's scripts; its output is kept in a file (LOG_DIR).
 
-    def __init__(self, script, args=(), log_dir=LOG_DIR):
+    node: its ROS name, for a node whose registration the master must forget when it is killed (uri: its
+    XML-RPC URI, once the master has listed it with this process's pid)."""
+
+    def __init__(self, script, args=(), log_dir=LOG_DIR, node=None):
         if not os.path.isdir(log_dir):
             os.makedirs(log_dir)
         self.log_path = tempfile.mktemp(prefix='%s-' % script, suffix='.log', dir=log_dir)
         self._log = open(self.log_path, 'w')
+        self.node = node
+        self.uri = None
         self.popen = subprocess.Popen([sys.executable, _script(script)] + list(args), stdout=self._log,
                                       stderr=subprocess.STDOUT, env=dict(os.environ))
 
@@ -93,11 +102,28 @@ class Process(object):
         except subprocess.TimeoutExpired:
             return None
 
+    def kill(self, timeout_s=10.0):
+        """SIGKILL; once the process has ended (None if it does not within timeout_s), the master forgets
+        its node (forget_killed_node). Returns the exit status."""
+        if self.node and self.uri is None:
+            self.uri = node_uri(self.node, self.popen.pid)
+        self.popen.kill()
+        status = self.wait(timeout_s)
+        if status is not None:
+            self._forget()
+        return status
+
     def stop(self, timeout_s=10.0):
         """SIGINT, as roslaunch does; then SIGKILL if it does not end. Returns the exit status."""
         status = stop_process(self.popen, timeout_s)
+        if status == -signal.SIGKILL:
+            self._forget()
         self._log.close()
         return status
+
+    def _forget(self):
+        if self.node and self.uri:
+            forget_killed_node(self.node, self.uri)
 
     def output(self):
         self._log.flush()
@@ -131,13 +157,68 @@ def service_up(name):
         return False
 
 
+class _Timeout(xmlrpc.client.Transport):
+    """A node's XML-RPC port may by now be another process's, which may never answer: 2 s at most."""
+
+    def make_connection(self, host):
+        connection = xmlrpc.client.Transport.make_connection(self, host)
+        connection.timeout = 2.0
+        return connection
+
+
+def node_uri(name, pid):
+    """The XML-RPC URI the master has for the node name, if the process answering there is pid; else None."""
+    try:
+        uri = rosgraph.Master('/pecc_test').lookupNode(name)
+        code, _message, answer = xmlrpc.client.ServerProxy(uri, transport=_Timeout()).getPid('/pecc_test')
+    except (rosgraph.MasterError, OSError, http.client.HTTPException, xmlrpc.client.Error):
+        return None
+    return uri if code == 1 and answer == pid else None
+
+
+def forget_killed_node(name, uri):
+    """Makes the master drop the registration of a node killed at uri, before another node of its name starts.
+
+    A node killed with SIGKILL unregisters nothing: the master keeps its XML-RPC URI, and when the next
+    node of that name registers, it sends that URI a shutdown ("new node registered with same name").
+    By then the kernel may have given the port to another process: CI saw a restarted pecc_node of
+    pecc_faults_state shut down so in init_node by pecc_kill's master (a rostest running in parallel, on a
+    master of its own, whose killed /pecc had had that port). Forgotten now, the dead URI gets nothing more.
+
+    The master drops every registration of a name when that name registers from another URI (sending the
+    old one its shutdown at once, while the port is still free); a throwaway subscription from a URI
+    nobody listens on does that, and unregistering it leaves no record of the name.
+    """
+    master = rosgraph.Master(name)
+    try:
+        if master.lookupNode(name) != uri:
+            return  # forgotten already, or a newer node of that name's: not ours
+    except rosgraph.MasterError:
+        return
+    nobody = 'http://127.0.0.1:1/'  # tcpmux's port: nothing listens there
+    topic = name + '/forgotten_after_a_kill'
+    master.registerSubscriber(topic, '*', nobody)
+    master.unregisterSubscriber(topic, nobody)
+    try:
+        left = master.lookupNode(name)
+    except rosgraph.MasterError:
+        return
+    raise AssertionError('the master still lists %s, at %s' % (name, left))
+
+
 def start_pecc_node(params, wait=True):
-    """pecc_node with these private parameters (on /pecc); waits for its set_budget service."""
+    """pecc_node with these private parameters (on /pecc); waits until the master lists this process as
+    /pecc (a killed node's registration is gone: Process.kill) and its set_budget service answers."""
     set_private_params(NODE, params)
-    process = Process('pecc_node', ['__name:=pecc'])
+    process = Process('pecc_node', ['__name:=pecc'], node=NODE)
+
+    def up():
+        if process.popen.poll() is not None:
+            return True
+        process.uri = process.uri or node_uri(NODE, process.popen.pid)
+        return process.uri and service_up(NODE + '/set_budget')
     if wait:
-        wait_for(lambda: service_up(NODE + '/set_budget') or process.popen.poll() is not None, 30.0,
-                 'pecc_node to start')
+        wait_for(up, 30.0, 'pecc_node to start')
         if process.popen.poll() is not None:
             raise AssertionError('pecc_node exited with %s:\n%s' % (process.popen.returncode, process.output()))
     return process
@@ -158,12 +239,9 @@ def shutdown_via_xmlrpc(node=NODE):
     The node may go down before it answers; xmlrpc.client then retries once and finds nobody listening.
     Like rosnode, that counts as delivered: the caller checks that the process ended.
     """
-    import http.client
-    import rosgraph
-    from xmlrpc.client import ServerProxy
     uri = rosgraph.Master('/pecc_test').lookupNode(node)
     try:
-        ServerProxy(uri).shutdown('/pecc_test', 'rosnode kill')
+        xmlrpc.client.ServerProxy(uri).shutdown('/pecc_test', 'rosnode kill')
     except (OSError, http.client.HTTPException):
         pass
 

@@ -56,8 +56,7 @@ class TestStateAfterSigkill(unittest.TestCase):
         found = state['cpu']['found']   # plain JSON (no pickle): the governors and limits found, in Hz
         self.assertEqual((found['format'], found['version']), ('pecc-cpufreq-snapshot', 1))
         self.assertEqual([policy['governor'] for policy in found['policies']], governors)
-        self.node.signal(signal.SIGKILL)
-        self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
+        self.assertEqual(self.node.kill(), -signal.SIGKILL)
         self.node.stop()
         self.parts[2].forget()
         self.assertEqual(fx.dwa_values(self.observer)[:2], (1.0, 1.0), 'the killed node\'s leftovers')
@@ -133,8 +132,7 @@ class TestPowerRatioAfterSigkill(unittest.TestCase):
         self.assertEqual(self.loop_diagnostic(lambda values: values[CARRIED] != '1.0000', 'the ratio carried')[
             CARRIED], '%.4f' % ratio)
         # Killed between tasks: nothing runs at its end, the restarted node reads the file.
-        self.node.signal(signal.SIGKILL)
-        self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
+        self.assertEqual(self.node.kill(), -signal.SIGKILL)
         self.parts[2].forget()
         self.restart()
         fx.wait_for(lambda: 'power ratio %.4f restored' % ratio in self.node.output(), 10.0, 'the restart saying so')
@@ -146,8 +144,7 @@ class TestPowerRatioAfterSigkill(unittest.TestCase):
         self.loop_diagnostic(lambda values: values['tasks finished'] == '1', 'm2 finished')
         # m2 measured nothing new: the file keeps m1's ratio and time. Killed again, restarted with a
         # shorter ~power_ratio_max_age_s: too old, dropped, and said.
-        self.node.signal(signal.SIGKILL)
-        self.assertEqual(self.node.wait(10.0), -signal.SIGKILL)
+        self.assertEqual(self.node.kill(), -signal.SIGKILL)
         self.parts[2].forget()
         with open(self.state_path) as stream:
             self.assertEqual(json.load(stream)[SECTION], section)

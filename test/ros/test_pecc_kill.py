@@ -68,8 +68,7 @@ class World(object):
                            if os.path.exists(self.ledger_path) else False, 10.0, 'ledger %s' % goal_ids)
 
     def kill(self):
-        self.node.signal(signal.SIGKILL)
-        status = self.node.wait(10.0)
+        status = self.node.kill()
         self.node.stop()
         return status
 
