@@ -11,7 +11,7 @@ find_package(catkin REQUIRED COMPONENTS
 # The Python package pecc_ros1/ (core + ROS shell) is installed through setup.py.
 catkin_python_setup()
 
-add_message_files(FILES PeccStatus.msg)
+add_message_files(FILES PeccStatus.msg RailPowers.msg)
 add_service_files(FILES SetBudget.srv EstimateTask.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

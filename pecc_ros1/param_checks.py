@@ -12,11 +12,14 @@ from pecc_ros1.hardware import rail_sets
 from pecc_ros1.models import table
 from pecc_ros1.policy import MODES, Settings
 
-RAIL_TYPES = ('Float32', 'Float64', 'BatteryState')
+RAIL_TYPES = ('Float32', 'Float64', 'BatteryState', 'RailPowers')
+# The one rail type whose topic carries several rails: each rail picks its name out of every message.
+MULTI_RAIL_TYPE = 'RailPowers'
 _RAIL_TYPE_ALIASES = {
     'float32': 'Float32', 'std_msgs/float32': 'Float32',
     'float64': 'Float64', 'std_msgs/float64': 'Float64',
     'batterystate': 'BatteryState', 'sensor_msgs/batterystate': 'BatteryState',
+    'railpowers': 'RailPowers', 'pecc_ros1/railpowers': 'RailPowers',
 }
 POSE_SOURCES = ('auto', 'tf', 'feedback')
 FREQUENCY_BACKENDS = ('cpufreq', 'nvpmodel', 'nvpmodel_cpufreq', 'none')
@@ -51,13 +54,15 @@ def parse_rail_type(value, where):
     key = str(value).strip().lower()
     if key not in _RAIL_TYPE_ALIASES:
         raise ConfigError('%s: type %r is not one of %s (std_msgs/Float32 and Float64 in W, '
-                          'sensor_msgs/BatteryState as voltage x current)' % (where, value, ', '.join(RAIL_TYPES)))
+                          'sensor_msgs/BatteryState as voltage x current, pecc_ros1/RailPowers: several '
+                          'rails a message)' % (where, value, ', '.join(RAIL_TYPES)))
     return _RAIL_TYPE_ALIASES[key]
 
 
 def parse_rails(value, param='~rails'):
     # type: (Any, str) -> List[RailSpec]
-    """~rails: a non-empty list of {name, topic, type}; names unique; topic defaults to the name."""
+    """~rails: a non-empty list of {name, topic, type}; names unique; topic defaults to the name. Only
+    RailPowers rails share a topic: two rails of another type on one topic would meter one reading twice."""
     if not isinstance(value, (list, tuple)) or not value:
         raise ConfigError('%s: expected a non-empty list of {name, topic, type}, got %r' % (param, value))
     rails = []  # type: List[RailSpec]
@@ -83,11 +88,25 @@ def parse_rails(value, param='~rails'):
     duplicates = sorted(set(name for name in names if names.count(name) > 1))
     if duplicates:
         raise ConfigError('%s: rail names must be unique, repeated: %s' % (param, ', '.join(duplicates)))
+    _check_shared_topics(rails, param)
     try:
         rail_sets.check_rail_set(names, param)   # VDD_IN beside its own sub-rails would count them twice
     except rail_sets.RailSetError as error:
         raise ConfigError(str(error))
     return rails
+
+
+def _check_shared_topics(rails, param):
+    # type: (List[RailSpec], str) -> None
+    by_topic = {}  # type: Dict[str, List[RailSpec]]
+    for rail in rails:
+        by_topic.setdefault(rail.topic, []).append(rail)
+    for topic, sharing in sorted(by_topic.items()):
+        single = [rail.msg_type for rail in sharing if rail.msg_type != MULTI_RAIL_TYPE]
+        if len(sharing) > 1 and single:
+            raise ConfigError('%s: rails %s share topic %s, but a %s topic carries one rail (only %s topics carry '
+                              'several)' % (param, ', '.join(rail.name for rail in sharing), topic, single[0],
+                                            MULTI_RAIL_TYPE))
 
 
 def check_choice(value, choices, param):

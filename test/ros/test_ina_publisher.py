@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """rostest: ina_publisher (launch/ina_publisher.launch) publishes every rail of a fake sysfs tree [W], the
-INA260 as /ina_publisher/motors, on exactly the topics of the robot rails YAML pecc_node meters, and
-their total; follows new readings, survives a bad read (the other rails go on, the total pauses) and
-honours ~rails and ~ina260_rail."""
+INA260 as /ina_publisher/motors, all of them in one ~rails message a cycle (what the robot rails YAML has
+pecc_node meter), and their total; follows new readings, survives a bad read (the other rails go on, the
+total pauses) and honours ~rails and ~ina260_rail."""
 import os
 import shutil
 import time
@@ -14,6 +14,7 @@ import yaml
 from std_msgs.msg import Float64
 
 import pecc_fixtures as fx
+from pecc_ros1.msg import RailPowers
 from pecc_ros1.testing import fake_sysfs as fs
 
 INA260_W = 6.5
@@ -80,6 +81,10 @@ class TestInaPublisher(unittest.TestCase):
             self.assertEqual(self.recorder.count_since('/ina_publisher/total', start), 0)
             self.assertGreater(self.recorder.count_since('/ina_publisher/cpu', start), 10)
             self.assertGreater(self.recorder.count_since('/ina_publisher/motors', start), 10)
+            # ~rails goes on too, without the rail it could not read.
+            message = rospy.wait_for_message('/ina_publisher/rails', RailPowers, timeout=5.0)
+            self.assertNotIn('GPU', message.names)
+            self.assertTrue({'CPU', 'MOTORS'} <= set(message.names), message.names)
         finally:
             fs.set_ina3221_iio_rails(self.sysfs_root, {'GPU': RAILS_W['GPU']})
         resumed = time.monotonic()
@@ -89,14 +94,26 @@ class TestInaPublisher(unittest.TestCase):
     def test_rails_parameter_selects_the_topics(self):
         def selected():
             return sorted(name for name, _ in rospy.get_published_topics('/ina_selected'))
-        expected = ['/ina_selected/base', '/ina_selected/cpu', '/ina_selected/total']
+        expected = ['/ina_selected/base', '/ina_selected/cpu', '/ina_selected/rails', '/ina_selected/total']
         self.assertTrue(self.recorder.wait_for(lambda: selected() == expected, 10.0), selected())
         message = rospy.wait_for_message('/ina_selected/total', Float64, timeout=5.0)
         self.assertAlmostEqual(message.data, RAILS_W['CPU'] + INA260_W, places=9)
 
-    def test_publishes_exactly_the_topics_of_the_robot_rails_yaml(self):
+    def test_publishes_the_robot_rails_yaml_in_one_message_a_cycle_and_each_rail_on_its_own(self):
         with open(rospy.get_param('~rails_yaml')) as handle:
-            expected = sorted([rail['topic'] for rail in yaml.safe_load(handle)['rails']] + ['/ina_publisher/total'])
+            rails = yaml.safe_load(handle)['rails']
+        # pecc_node meters the YAML's rails out of ~rails, one RailPowers message a cycle.
+        self.assertEqual(sorted(set((rail['topic'], rail['type']) for rail in rails)),
+                         [('/ina_publisher/rails', 'RailPowers')])
+        message = rospy.wait_for_message('/ina_publisher/rails', RailPowers, timeout=5.0)
+        self.assertEqual(sorted(message.names), sorted(rail['name'] for rail in rails))
+        powers_w = dict(zip(message.names, message.power_w))
+        for rail, power_w in RAILS_W.items():
+            self.assertAlmostEqual(powers_w[rail], power_w, places=9)
+        self.assertAlmostEqual(powers_w['MOTORS'], INA260_W, places=9)
+        self.assertGreater(message.header.stamp.to_sec(), 0.0)
+        # Each rail on a Float64 topic of its own too (profile_sweep --rails-ns reads those), and the total.
+        expected = sorted(['/ina_publisher/%s' % rail['name'].lower() for rail in rails] + ['/ina_publisher/total'])
 
         def topics():
             return sorted(name for name, kind in rospy.get_published_topics('/ina_publisher')

@@ -18,7 +18,7 @@ from pecc_ros1.testing import fake_sysfs as fs
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, open_rail_reader
 from pecc_ros1.profile import Profile
 from pecc_ros1.profiling.sim_backend import SimSweepBackend
-from pecc_ros1.ros.robot.ina_publisher import check_rail_topics, topic_name_for
+from pecc_ros1.ros.robot.ina_publisher import RAILS_TOPIC, check_rail_topics
 from pecc_ros1.param_checks import parse_rails
 from pecc_ros1.sim import compute
 from pecc_ros1.sweep_log import rail_column
@@ -46,8 +46,8 @@ def launch_arg_default(launch_name, arg_name):
 
 
 def published(rail_names):
-    """[(name, topic, type)] as ina_publisher publishes these rails."""
-    return [(name, resolve_as_ina_publisher('~' + topic_name_for(name)), 'Float64') for name in rail_names]
+    """[(name, topic, type)] as ina_publisher publishes these rails in one message a cycle (~rails)."""
+    return [(name, resolve_as_ina_publisher('~' + RAILS_TOPIC), 'RailPowers') for name in rail_names]
 
 
 def xavier_with_ina260(sysfs, ina260_path):
@@ -86,7 +86,7 @@ def test_ina_publisher_without_an_ina260_publishes_the_ina3221_only_rails(tmp_pa
 
 def test_the_robot_rails_are_the_simulated_agrs(tmp_path):
     assert rails_of(ROBOT_RAILS) == rails_of(SIM_RAILS)
-    # sim_agr publishes each rail of compute.RAILS on <rail_namespace>/<topic_name_for(rail)>.
+    # sim_agr publishes every rail of compute.RAILS in one message on <rail_namespace>/rails.
     assert rails_of(SIM_RAILS) == published(compute.RAILS)
 
 

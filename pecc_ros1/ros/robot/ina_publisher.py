@@ -10,6 +10,9 @@ ROS API
                                     inside it), else their sum; never a *_REGEN rail
                                     (pecc_ros1.hardware.rail_sets); only for cycles where every rail
                                     was read (a partial sum would understate the power)
+    ~rails   (pecc_ros1/RailPowers) every rail read in the cycle, in one message stamped with the
+                                    read's time (a rail whose read failed is left out): pecc_node
+                                    meters rails of type RailPowers from it, one message a cycle
   Parameters
     ~sysfs_root          (str, '/sys')   where to look for bus/i2c/drivers/{ina3221x,ina3221,ina2xx}
     ~i2c_bus             (int, 1)        I2C bus of a user-space INA260
@@ -41,14 +44,17 @@ from std_msgs.msg import Float64
 
 from pecc_ros1.hardware import rail_sets
 from pecc_ros1.hardware.ina import INA260_RAIL_NAME, InaDeviceError, InaError, open_rail_reader
-from pecc_ros1.param_checks import ConfigError, check_int, check_non_negative, check_positive, check_text
+from pecc_ros1.param_checks import (MULTI_RAIL_TYPE, ConfigError, check_int, check_non_negative, check_positive,
+                                    check_text)
 from pecc_ros1.param_checks import parse_rails as parse_rail_specs
 from pecc_ros1.ros import params
 from pecc_ros1.ros.robot.rail_sampler import DeadlineSampler
+from pecc_ros1.ros.robot.rail_topics import rail_powers, rail_powers_class
 from pecc_ros1.ros.rosconsole import route_core_logging
 
 NODE_NAME = 'ina_publisher'
 TOTAL_TOPIC = 'total'
+RAILS_TOPIC = 'rails'
 LOG_THROTTLE_S = 5.0
 
 
@@ -95,19 +101,19 @@ def parse_rails(value, param='~rails'):
 def check_rail_topics(value, resolve):
     # type: (object, Callable[[str], str]) -> None
     """A {name, topic, type} ~rails list (the one pecc_node meters) must name the topics this node
-    publishes, as Float64: a rail pecc_node listens for elsewhere would never be metered.
-    resolve: a name -> its global name, as seen from this node (rospy.resolve_name)."""
+    publishes: ~<rail> as Float64, or ~rails as RailPowers. A rail pecc_node listens for elsewhere would
+    never be metered. resolve: a name -> its global name, as seen from this node (rospy.resolve_name)."""
     if not isinstance(value, (list, tuple)) or not value or not all(isinstance(entry, dict) for entry in value):
         return
     for spec in parse_rail_specs(value):
-        published = resolve('~' + topic_name_for(spec.name))
+        if spec.msg_type not in ('Float64', MULTI_RAIL_TYPE):
+            raise ConfigError('~rails: rail %s has type %s; this node publishes std_msgs/Float64 (~<rail>) and '
+                              'pecc_ros1/%s (~%s)' % (spec.name, spec.msg_type, MULTI_RAIL_TYPE, RAILS_TOPIC))
+        published = resolve('~' + (RAILS_TOPIC if spec.msg_type == MULTI_RAIL_TYPE else topic_name_for(spec.name)))
         expected = resolve(spec.topic)
         if expected != published:
             raise ConfigError('~rails: rail %s is expected on %s, but this node publishes it on %s (the rails '
                               'YAML and this node\'s name disagree)' % (spec.name, expected, published))
-        if spec.msg_type != 'Float64':
-            raise ConfigError('~rails: rail %s has type %s; this node publishes std_msgs/Float64'
-                              % (spec.name, spec.msg_type))
 
 
 def parse_rail_name(value, param):
@@ -124,7 +130,7 @@ def rail_topics(rail_names):
     topics = {}  # type: Dict[str, str]
     for rail in rail_names:
         topic = topic_name_for(rail)
-        if topic == TOTAL_TOPIC or topic in topics.values():
+        if topic in (TOTAL_TOPIC, RAILS_TOPIC) or topic in topics.values():
             raise ConfigError('rail %s would publish on ~%s, which is already taken' % (rail, topic))
         topics[rail] = topic
     return topics
@@ -139,18 +145,22 @@ class InaPublisher(object):
         self._rail_publishers = {rail: rospy.Publisher('~' + topic, Float64, queue_size=10)
                                  for rail, topic in self.topics.items()}
         self._total_publisher = rospy.Publisher('~' + TOTAL_TOPIC, Float64, queue_size=10)
+        self._rails_publisher = rospy.Publisher('~' + RAILS_TOPIC, rail_powers_class(), queue_size=10)
         self.steps = 0
         self.bad_reads = 0
 
     def step(self):
         # type: () -> None
         self.steps += 1
+        read_at = rospy.Time.now()
         try:
             values, errors = self.reader.read_each()
         except Exception as error:  # never let one odd reading stop the stream: count it, say it
             values, errors = {}, [error]
         for rail, power_w in values.items():
             self._rail_publishers[rail].publish(Float64(power_w))
+        if values:
+            self._rails_publisher.publish(rail_powers(read_at, values))
         if errors:
             self.bad_reads += len(errors)
             rospy.logwarn_throttle(LOG_THROTTLE_S, '%s: %d bad reads in %d cycles; latest: %s' % (
@@ -223,9 +233,9 @@ def main(argv=None):
         rospy.logwarn('%s: no %s rail (INA260 on the motor supply: give ~ina260_address): the motors\' power is '
                       'not published, and a profile whose power includes them would be overspent'
                       % (rospy.get_name(), ina260_rail))
-    rospy.loginfo('%s: publishing %s and ~%s at %.1f Hz' % (
+    rospy.loginfo('%s: publishing %s, ~%s and ~%s at %.1f Hz' % (
         rospy.get_name(), ', '.join('~%s (%s)' % (topic, rail) for rail, topic in node.topics.items()), TOTAL_TOPIC,
-        rate_hz))
+        RAILS_TOPIC, rate_hz))
     rate = rospy.Rate(rate_hz)
     try:
         while not rospy.is_shutdown():

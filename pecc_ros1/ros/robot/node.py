@@ -31,8 +31,7 @@ import rospy
 from actionlib_msgs.msg import GoalStatusArray
 from dynamic_reconfigure.server import Server
 from move_base_msgs.msg import MoveBaseActionGoal, MoveBaseActionResult
-from sensor_msgs.msg import BatteryState
-from std_msgs.msg import Float32, Float64
+from std_msgs.msg import Float64
 
 from pecc_ros1.actuators.frequency import FrequencyActuator, FrequencyBackendError, make_frequency_backend
 from pecc_ros1.actuators.speed import SpeedActuator
@@ -58,6 +57,7 @@ from pecc_ros1.ros.robot.estimate_service import EstimateService
 from pecc_ros1.ros.robot.markers import PlanMarkers
 from pecc_ros1.ros.robot.plan_topic import decode_plan, plan_key
 from pecc_ros1.ros.robot.pose_source import PoseSource
+from pecc_ros1.ros.robot.rail_topics import RailMessageError, RailTopic, rail_topics
 from pecc_ros1.route import plan_ends_at
 from pecc_ros1.ros.rosconsole import route_core_logging
 from pecc_ros1.srv import SetBudget, SetBudgetResponse
@@ -76,20 +76,6 @@ def ros_now_s():
     if rospy.rostime.is_wallclock():
         return time.time()
     return rospy.get_rostime().to_sec()
-
-
-def _rail_reader(msg_type):
-    """(message class, fn(msg) -> (header stamp [s] or None, power [W])) for a rail type."""
-    if msg_type == 'Float32':
-        return Float32, lambda msg: (None, float(msg.data))
-    if msg_type == 'Float64':
-        return Float64, lambda msg: (None, float(msg.data))
-
-    def battery(msg):
-        # sensor_msgs/BatteryState: current is negative while discharging; the rail's draw is |V x I|.
-        stamp_s = msg.header.stamp.to_sec()
-        return (stamp_s if stamp_s > 0 else None), abs(float(msg.voltage) * float(msg.current))
-    return BatteryState, battery
 
 
 class PeccNode(object):
@@ -220,10 +206,8 @@ class PeccNode(object):
 
     def _subscribe(self):
         config = self.config
-        for rail in config.rails:
-            message_class, read = _rail_reader(rail.msg_type)
-            rospy.Subscriber(rail.topic, message_class, self._on_rail, callback_args=(rail.name, read),
-                             queue_size=100)
+        for topic in rail_topics(config.rails):
+            rospy.Subscriber(topic.topic, topic.message_class, self._on_rail, callback_args=topic, queue_size=100)
         # Serialized (ros.robot.plan_topic): a planning cycle's repeat copy is told from its header.
         rospy.Subscriber(config.plan_topic, rospy.AnyMsg, self._on_plan, queue_size=2)
         self._status_sub = rospy.Subscriber(config.move_base_ns + '/status', GoalStatusArray, self._on_goal_status,
@@ -248,29 +232,34 @@ class PeccNode(object):
         self.publish_status()
 
     # ------------------------------------------------------------------ sensors
-    def _on_rail(self, msg, args):
+    def _on_rail(self, msg, topic):
+        # type: (Any, RailTopic) -> None
         # deque.append is atomic: no lock taken here, unless the queue has grown (no tick for a while).
-        self._rail_inbox.append((args, ros_now_s(), msg))
+        self._rail_inbox.append((topic, ros_now_s(), msg))
         if len(self._rail_inbox) >= RAIL_DRAIN_AT:
             with self.lock:
                 self.drain_rails()
 
     def drain_rails(self):
-        """Integrate the queued rail samples in arrival order (call with the lock held)."""
+        """Integrate the queued rail messages' samples in arrival order (call with the lock held)."""
         inbox = self._rail_inbox
         while inbox:
-            (name, read), received_s, msg = inbox.popleft()
+            topic, received_s, msg = inbox.popleft()
             try:
-                stamp_s, power_w = read(msg)
-            except (TypeError, ValueError):
-                stamp_s, power_w = None, float('nan')
-            if stamp_s is None:
-                stamp_s = received_s
-            if not self.controller.on_rail_sample(name, stamp_s, power_w, received_s):
-                rospy.logwarn_throttle(LOG_THROTTLE_S, 'rail %s: sample %r W stamped %.3f s (received %.3f s) dropped '
-                                       '(not a finite power in [0, %g] W, stamped before the rail\'s last sample, or '
-                                       'ahead of the clock); see /diagnostics for the counts'
-                                       % (name, power_w, stamp_s, received_s, self.config.max_power_w))
+                samples = topic.read(msg)
+            except RailMessageError as error:
+                rospy.logwarn_throttle(LOG_THROTTLE_S, str(error))
+                samples = topic.invalid()
+            for name, stamp_s, power_w in samples:
+                self._add_rail_sample(name, received_s if stamp_s is None else stamp_s, power_w, received_s)
+
+    def _add_rail_sample(self, name, stamp_s, power_w, received_s):
+        # type: (str, float, float, float) -> None
+        if not self.controller.on_rail_sample(name, stamp_s, power_w, received_s):
+            rospy.logwarn_throttle(LOG_THROTTLE_S, 'rail %s: sample %r W stamped %.3f s (received %.3f s) dropped '
+                                   '(not a finite power in [0, %g] W, stamped before the rail\'s last sample, or '
+                                   'ahead of the clock); see /diagnostics for the counts'
+                                   % (name, power_w, stamp_s, received_s, self.config.max_power_w))
 
     def _on_plan(self, raw):
         # type: (rospy.AnyMsg) -> None

@@ -21,6 +21,7 @@ ROS API (docs/ros_api.md's "sim_agr" section has the same with every default)
                  and odom->base_link; /scan (sensor_msgs/LaserScan, stamped with the scan time of each
                  planning cycle); /cmd_vel (geometry_msgs/Twist, at the cycle's command time);
                  /ina_publisher/<rail> and /ina_publisher/total (std_msgs/Float64, W);
+                 /ina_publisher/rails (pecc_ros1/RailPowers: every rail of the cycle, stamped);
                  ~true_energy_j (std_msgs/Float64, J, the task's ground truth);
                  /battery_state (sensor_msgs/BatteryState, ~battery_topic: ros.sim.sim_battery);
                  ~last_task (std_msgs/String, latched: the finished task's summary as JSON)

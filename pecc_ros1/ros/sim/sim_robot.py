@@ -1,11 +1,11 @@
 """What the simulated AGR is under either move_base: the part of sim_agr both of its modes share.
 
 SimRobotNode owns the clock (/clock, sim time speedup x faster than wall time; each step ~1/rail_rate_hz
-of sim time), the rails (/ina_publisher/<rail>, /ina_publisher/total), /odom and /tf (map->odom identity,
-odom->base_link), /scan, the Xavier-like cpufreq tree the robot's frequency is read from, the battery,
-~true_energy_j and ~last_task. A mode gives the session (the robot) and what it adds at each step:
-ros.sim.sim_agr.SimAgrNode plays move_base too (the stand-in), ros.sim.real_stack.RealStackAgrNode is
-driven by the real move_base.
+of sim time), the rails (/ina_publisher/<rail>, /ina_publisher/total, all in one /ina_publisher/rails),
+/odom and /tf (map->odom identity, odom->base_link), /scan, the Xavier-like cpufreq tree the robot's
+frequency is read from, the battery, ~true_energy_j and ~last_task. A mode gives the session (the robot)
+and what it adds at each step: ros.sim.sim_agr.SimAgrNode plays move_base too (the stand-in),
+ros.sim.real_stack.RealStackAgrNode is driven by the real move_base.
 """
 import json
 import math
@@ -28,7 +28,8 @@ from tf2_msgs.msg import TFMessage
 from pecc_ros1.testing import fake_sysfs
 from pecc_ros1.param_checks import ConfigError, check_choice, check_int, check_non_negative, check_positive, check_text
 from pecc_ros1.ros import params
-from pecc_ros1.ros.robot.ina_publisher import topic_name_for
+from pecc_ros1.ros.robot.ina_publisher import RAILS_TOPIC, topic_name_for
+from pecc_ros1.ros.robot.rail_topics import rail_powers, rail_powers_class
 from pecc_ros1.sim import compute
 from pecc_ros1.sim.lidar import beam_angles_rad
 from pecc_ros1.sim.pacing import Pacer
@@ -202,6 +203,8 @@ class SimRobotNode(object):
         self.rail_pubs = dict((rail, rospy.Publisher('%s/%s' % (self.rail_namespace, topic_name_for(rail)),
                                                      Float64, queue_size=rail_queue)) for rail in compute.RAILS)
         self.total_pub = rospy.Publisher(self.rail_namespace + '/total', Float64, queue_size=rail_queue)
+        self.rails_pub = rospy.Publisher(self.rail_namespace + '/' + RAILS_TOPIC, rail_powers_class(),
+                                         queue_size=rail_queue)
         self.energy_pub = rospy.Publisher('~true_energy_j', Float64, queue_size=10)
         self.last_task_pub = rospy.Publisher('~last_task', String, queue_size=1, latch=True)
 
@@ -266,6 +269,8 @@ class SimRobotNode(object):
         for rail, power_w in readings.items():
             self.rail_pubs[rail].publish(Float64(power_w))
         self.total_pub.publish(Float64(sum(readings.values())))
+        # Stamped with the step the readings end (ahead of the clock published next, by one step).
+        self.rails_pub.publish(rail_powers(rospy.Time.from_sec(self.session.time_s), readings))
 
     def _publish_odom(self, stamp):
         x_m, y_m, yaw_rad = self.session.pose

@@ -1,0 +1,110 @@
+"""The power rails' messages: the topics pecc_node meters them on (one subscriber a topic, each message
+read into rail samples), and the pecc_ros1/RailPowers that ina_publisher and the simulated AGR publish.
+
+- std_msgs/Float32, Float64: one rail a topic, in W, stamped on arrival.
+- sensor_msgs/BatteryState: one rail a topic, |voltage x current|, stamped by its header (0: on arrival).
+- pecc_ros1/RailPowers: several rails a topic, one message a read cycle (ina_publisher ~rails), stamped by
+  its header (0: on arrival). Each configured rail takes its own name's power out of every message; a
+  rail the message leaves out (its read failed that cycle) has no sample then, as when a one-rail topic
+  misses a cycle, and names the configuration does not list are not metered.
+
+A message that cannot be read (a RailPowers with names and power_w of different lengths) gives every
+rail of its topic a NaN sample, so the meter counts it as invalid and the node can say why.
+"""
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+import rospy
+from sensor_msgs.msg import BatteryState
+from std_msgs.msg import Float32, Float64
+
+from pecc_ros1.param_checks import MULTI_RAIL_TYPE, RailSpec
+
+# (rail name, header stamp [s] or None for "on arrival", power [W])
+Sample = Tuple[str, Optional[float], float]
+
+
+def rail_powers_class():
+    # type: () -> Any
+    """pecc_ros1/RailPowers, imported when first needed: catkin generates it, and the unit tests import
+    this module without the catkin workspace."""
+    from pecc_ros1.msg import RailPowers
+    return RailPowers
+
+
+def rail_powers(stamp, values):
+    # type: (rospy.Time, Dict[str, float]) -> Any
+    """The ~rails message of one cycle's readings, in the readers' order."""
+    msg = rail_powers_class()(names=list(values), power_w=[float(power_w) for power_w in values.values()])
+    msg.header.stamp = stamp
+    return msg
+
+
+class RailMessageError(ValueError):
+    """A rail message that cannot be read; the text says what is wrong with it."""
+
+
+def _stamp_s(header):
+    # type: (object) -> Optional[float]
+    stamp_s = header.stamp.to_sec()  # type: ignore[attr-defined]
+    return stamp_s if stamp_s > 0.0 else None
+
+
+class RailTopic(object):
+    """One subscribed topic: its message class and the rails it carries."""
+
+    def __init__(self, topic, msg_type, names):
+        # type: (str, str, Sequence[str]) -> None
+        self.topic = topic
+        self.msg_type = msg_type
+        self.names = list(names)
+        self._read = {'Float32': self._read_number, 'Float64': self._read_number,
+                      'BatteryState': self._read_battery,
+                      MULTI_RAIL_TYPE: self._read_rail_powers}[msg_type]  # type: Callable[[object], List[Sample]]
+
+    @property
+    def message_class(self):
+        # type: () -> Any
+        if self.msg_type == MULTI_RAIL_TYPE:
+            return rail_powers_class()
+        return {'Float32': Float32, 'Float64': Float64, 'BatteryState': BatteryState}[self.msg_type]
+
+    def read(self, msg):
+        # type: (object) -> List[Sample]
+        """The message's samples; RailMessageError when it cannot be read."""
+        try:
+            return self._read(msg)
+        except (TypeError, ValueError, AttributeError) as error:
+            raise RailMessageError('%s: %s' % (self.topic, error))
+
+    def invalid(self):
+        # type: () -> List[Sample]
+        """What an unreadable message counts as: a NaN sample for each of the topic's rails."""
+        return [(name, None, float('nan')) for name in self.names]
+
+    def _read_number(self, msg):
+        return [(self.names[0], None, float(msg.data))]
+
+    def _read_battery(self, msg):
+        # sensor_msgs/BatteryState: current is negative while discharging; the rail's draw is |V x I|.
+        return [(self.names[0], _stamp_s(msg.header), abs(float(msg.voltage) * float(msg.current)))]
+
+    def _read_rail_powers(self, msg):
+        names, powers_w = msg.names, msg.power_w
+        if len(names) != len(powers_w):
+            raise RailMessageError('%d names but %d powers: the message is dropped' % (len(names), len(powers_w)))
+        stamp_s = _stamp_s(msg.header)
+        wanted = self.names
+        return [(name, stamp_s, float(power_w)) for name, power_w in zip(names, powers_w) if name in wanted]
+
+
+def rail_topics(rails):
+    # type: (Sequence[RailSpec]) -> List[RailTopic]
+    """The topics to subscribe, in the order of ~rails (parse_rails has checked that only RailPowers
+    rails share a topic)."""
+    by_topic = {}  # type: Dict[str, RailTopic]
+    for rail in rails:
+        if rail.topic in by_topic:
+            by_topic[rail.topic].names.append(rail.name)
+        else:
+            by_topic[rail.topic] = RailTopic(rail.topic, rail.msg_type, [rail.name])
+    return list(by_topic.values())

@@ -1,0 +1,63 @@
+"""pecc_node's rail topics: which topics it subscribes for ~rails, and the samples each message gives."""
+import math
+import types
+
+import pytest
+
+from pecc_ros1.param_checks import ConfigError, parse_rails
+from pecc_ros1.ros.robot.rail_topics import RailMessageError, rail_topics
+
+MULTI = '/ina_publisher/rails'
+
+
+def header(stamp_s):
+    return types.SimpleNamespace(stamp=types.SimpleNamespace(to_sec=lambda: stamp_s))
+
+
+def rail_powers(names, powers_w, stamp_s=12.5):
+    return types.SimpleNamespace(header=header(stamp_s), names=names, power_w=powers_w)
+
+
+def topics_of(entries):
+    return rail_topics(parse_rails(entries))
+
+
+def test_railpowers_rails_share_one_subscription_and_take_their_own_names():
+    [topic] = topics_of([{'name': 'CPU', 'topic': MULTI, 'type': 'RailPowers'},
+                         {'name': 'MOTORS', 'topic': MULTI, 'type': 'pecc_ros1/RailPowers'}])
+    assert (topic.topic, topic.msg_type, topic.names) == (MULTI, 'RailPowers', ['CPU', 'MOTORS'])
+    # GPU is not metered (not in ~rails); a rail left out of a message (MOTORS: its read failed) has no sample.
+    assert topic.read(rail_powers(['GPU', 'CPU'], [9.0, 4.5])) == [('CPU', 12.5, 4.5)]
+    assert topic.read(rail_powers(['MOTORS', 'CPU'], [20.0, 4.0], stamp_s=0.0)) == [('MOTORS', None, 20.0),
+                                                                                    ('CPU', None, 4.0)]
+
+
+def test_a_railpowers_message_whose_lists_differ_is_an_error_naming_the_topic():
+    [topic] = topics_of([{'name': 'CPU', 'topic': MULTI, 'type': 'RailPowers'},
+                         {'name': 'GPU', 'topic': MULTI, 'type': 'RailPowers'}])
+    with pytest.raises(RailMessageError, match=r'/ina_publisher/rails: 2 names but 1 powers'):
+        topic.read(rail_powers(['CPU', 'GPU'], [4.0]))
+    invalid = topic.invalid()
+    assert [name for name, _, _ in invalid] == ['CPU', 'GPU'] and all(math.isnan(w) for _, _, w in invalid)
+
+
+def test_one_rail_topics_keep_one_subscription_each_in_the_order_of_the_rails():
+    topics = topics_of([{'name': 'CPU', 'topic': '/cpu', 'type': 'Float64'},
+                        {'name': 'BATT', 'topic': '/battery', 'type': 'BatteryState'},
+                        {'name': 'GPU', 'topic': MULTI, 'type': 'RailPowers'}])
+    assert [(topic.topic, topic.names) for topic in topics] == [('/cpu', ['CPU']), ('/battery', ['BATT']),
+                                                               (MULTI, ['GPU'])]
+    assert topics[0].read(types.SimpleNamespace(data=3.5)) == [('CPU', None, 3.5)]
+    battery = types.SimpleNamespace(header=header(7.0), voltage=36.0, current=-2.0)
+    assert topics[1].read(battery) == [('BATT', 7.0, 72.0)]
+    with pytest.raises(RailMessageError, match='/cpu'):
+        topics[0].read(types.SimpleNamespace(data='not a number'))
+
+
+@pytest.mark.parametrize('types_', [('Float64', 'Float64'), ('Float64', 'RailPowers'), ('BatteryState', 'RailPowers')])
+def test_only_railpowers_rails_may_share_a_topic(types_):
+    entries = [{'name': 'CPU', 'topic': '/shared', 'type': types_[0]},
+               {'name': 'GPU', 'topic': '/shared', 'type': types_[1]}]
+    with pytest.raises(ConfigError, match=r'~rails: rails CPU, GPU share topic /shared, but a \w+ topic carries one '
+                                          r'rail \(only RailPowers topics carry several\)'):
+        parse_rails(entries)
