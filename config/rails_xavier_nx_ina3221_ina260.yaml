@@ -1,12 +1,12 @@
-# A Jetson Xavier NX robot (JetPack 5, mainline ina3221 hwmon driver) with the INA260 on the motor supply,
-# as `roslaunch pecc_ros1 ina_publisher.launch rails:=$(rospack find pecc_ros1)/config/rails_xavier_nx_ina3221_ina260.yaml
-# ina260_address:=0x45` publishes them (one std_msgs/Float64 [W] topic per rail, the name lowercased).
-# The module's INA3221 (0x40) has VDD_IN, VDD_CPU_GPU_CV and VDD_SOC (NVIDIA Jetson Linux Developer Guide,
-# Platform Power and Performance, Jetson Xavier NX, "Power monitoring"): VDD_IN is the module's whole input
-# and the two others are inside it, so the module is metered by VDD_IN alone; listing VDD_IN beside them
-# is refused (pecc_ros1.hardware.rail_sets). MOTORS is outside the module. A profile for this robot must
-# be swept with these two rails (profile_sweep --rails-ns /ina_publisher with ina_publisher on this file).
-# See docs/rails.md for what each rail covers.
+# A Jetson Xavier NX robot (JetPack 5, mainline ina3221 hwmon driver) with the INA260 on the motor supply, as
+#   `roslaunch pecc_ros1 ina_publisher.launch rails:=$(rospack find pecc_ros1)/config/rails_xavier_nx_ina3221_ina260.yaml ina260_address:=0x45`
+# publishes them (all in one pecc_ros1/RailPowers message a cycle on /ina_publisher/rails, which pecc_node
+# meters, and each on a std_msgs/Float64 [W] topic of its own). The module's INA3221 (0x40) has VDD_IN,
+# VDD_CPU_GPU_CV and VDD_SOC (NVIDIA Jetson Linux Developer Guide, Platform Power and Performance, Jetson
+# Xavier NX, "Power monitoring"): VDD_IN is the module's whole input and the two others are inside it, so the
+# module is metered by VDD_IN alone; listing VDD_IN beside them is refused (pecc_ros1.hardware.rail_sets).
+# MOTORS is outside the module. A profile for this robot must be swept with these two rails (profile_sweep
+# --rails-ns /ina_publisher with ina_publisher on this file). See docs/rails.md for what each rail covers.
 rails:
-  - {name: VDD_IN, topic: /ina_publisher/vdd_in, type: Float64}
-  - {name: MOTORS, topic: /ina_publisher/motors, type: Float64}
+  - {name: VDD_IN, topic: /ina_publisher/rails, type: RailPowers}
+  - {name: MOTORS, topic: /ina_publisher/rails, type: RailPowers}
