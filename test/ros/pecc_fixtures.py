@@ -507,19 +507,15 @@ class FakeMoveBase(object):
             array.status_list = [GoalStatus(goal_id=goal_id, status=code) for goal_id, code in self._statuses.values()]
         self.status_pub.publish(array)
 
-    def send_goal(self, goal_id, x_m=None, plan=True, plan_length_m=10.0, active_after_s=0.0):
+    def send_goal(self, goal_id, x_m=None, plan=True, plan_length_m=10.0, active_after_s=0.0, goal_msg=True):
         """A goal at (x_m, 0) (default: the plan's end) accepted (ACTIVE) at once or after active_after_s,
-        with its plan (from the origin along x) published twice."""
+        with its plan (from the origin along x) published twice. goal_msg False: no /move_base/goal
+        message (publish_goal sends it later); returns the GoalID."""
         if x_m is None:
             x_m = plan_length_m
         gid = GoalID(id=goal_id, stamp=rospy.Time.now())
-        goal = MoveBaseActionGoal()
-        goal.header.stamp = gid.stamp
-        goal.goal_id = gid
-        goal.goal.target_pose.header.frame_id = 'map'
-        goal.goal.target_pose.pose.position.x = x_m
-        goal.goal.target_pose.pose.orientation.w = 1.0
-        self.goal_pub.publish(goal)
+        if goal_msg:
+            self.publish_goal(gid, x_m)
         if plan:
             self.publish_plan(straight_plan(plan_length_m))
         if active_after_s:
@@ -527,6 +523,16 @@ class FakeMoveBase(object):
         with self._lock:
             self._statuses[goal_id] = [gid, GoalStatus.ACTIVE]
         self.publish_status()
+        return gid
+
+    def publish_goal(self, gid, x_m):
+        goal = MoveBaseActionGoal()
+        goal.header.stamp = gid.stamp
+        goal.goal_id = gid
+        goal.goal.target_pose.header.frame_id = 'map'
+        goal.goal.target_pose.pose.position.x = x_m
+        goal.goal.target_pose.pose.orientation.w = 1.0
+        self.goal_pub.publish(goal)
 
     def publish_plan(self, path):
         self.plan_pub.publish(path)

@@ -2,7 +2,8 @@
 """rostest: a plan counts for a task only when it arrived after its goal and ends at the goal.
 
 A make_plan query's plan before the goal, another one during the task, and the previous task's second
-copy arriving after its result are ignored and counted (/diagnostics 'Plan and pose'); pecc0 decides on
+copy arriving after its result are ignored and counted (/diagnostics 'Plan and pose'), also when the goal
+is heard only after its task started (status first); pecc0 decides on
 the task's own d_r. Each planning cycle published as the real NavfnROS does (the second copy with the goal
 pose appended: n+1 poses, same stamp) counts once in the ledger's plans and is read once.
 """
@@ -114,6 +115,21 @@ class TestStalePlans(unittest.TestCase):
         fx.wait_for(lambda: self.decisions_for('q4'), 5.0, 'q4 decided on its own plan')
         fx.wait_for(lambda: fx.close(self.observer.status.remaining_distance_m, 5.0), 5.0, 'd_r = 5 m')
         self.move_base.finish('q4', GoalStatus.SUCCEEDED)
+
+    def test_4_a_goal_heard_after_its_task_started_still_screens_the_plans(self):
+        # /status and /goal come on connections of their own: here the task starts before its goal is heard.
+        gid = self.move_base.send_goal('q5', x_m=8.0, plan=False, goal_msg=False)
+        fx.wait_for(lambda: self.observer.status and self.observer.status.task_id == 'q5', 5.0, 'task q5')
+        ignored = int(self.plan_values()['plans ignored (not for the task)'])
+        self.move_base.publish_goal(gid, 8.0)
+        fx.wait_for(lambda: self.observer.rosout_lines(containing='goal q5 sent to move_base'), 5.0, 'q5 heard')
+        self.move_base.publish_plan(fx.straight_plan(20.0))  # a make_plan query while q5 drives
+        values = self.wait_ignored(ignored + 1)
+        self.assertIn('not at the goal (8.00, 0.00)', values['last plan ignored'])
+        self.move_base.publish_plan(fx.straight_plan(8.0))
+        fx.wait_for(lambda: self.decisions_for('q5'), 5.0, 'q5 decided on its own plan')
+        fx.wait_for(lambda: fx.close(self.observer.status.remaining_distance_m, 8.0), 5.0, 'd_r = 8 m')
+        self.move_base.finish('q5', GoalStatus.SUCCEEDED)
 
 
 if __name__ == '__main__':

@@ -350,6 +350,9 @@ class PeccNode(object):
             for goal_id in [g for g in self._goal_xy if g not in self._goal_seen_s]:
                 del self._goal_xy[goal_id]
             self._goal_xy[msg.goal_id.id] = self._goal_in_global_frame(msg.goal.target_pose)
+            if msg.goal_id.id == self.tracker.active_goal_id and self._task_goal_xy is None:
+                # /status and /goal come on connections of their own: the task may have started first.
+                self._task_goal_xy = self._goal_xy[msg.goal_id.id]
         rospy.loginfo('goal %s sent to move_base: (%.2f, %.2f) in %s', msg.goal_id.id,
                       msg.goal.target_pose.pose.position.x, msg.goal.target_pose.pose.position.y,
                       msg.goal.target_pose.header.frame_id)
