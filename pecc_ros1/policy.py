@@ -293,8 +293,9 @@ class CalibratedPolicy(PeccDeltaPolicy):
         self.model.observe(state.now_s, state.travelled_m, state.energy_consumed_j,
                            None if self.current is None else self.current.pair_index)
         self.growth.observe(state.travelled_m, state.remaining_distance_m)
-        self.spread.observe(state.travelled_m, state.energy_consumed_j,
-                            None if self.current is None else self.current.pair_index)
+        if self.CHANCE_ALPHA > 0.0:  # the spread's only use
+            self.spread.observe(state.travelled_m, state.energy_consumed_j,
+                                None if self.current is None else self.current.pair_index)
         if self.current is not None and state.usable and self._path_grew(state):
             self._last_decision_s = state.now_s
             decision = self._redecide(state)

@@ -3,6 +3,7 @@ import math
 import numpy as np
 import pytest
 
+from pecc_ros1 import calibration
 from pecc_ros1.decide import choose_ee, choose_pecc
 from pecc_ros1.policy import MODES, ControlState, Settings, make_policy
 
@@ -337,3 +338,15 @@ def test_pecc_cal_chance_constraint_reserves_for_the_energy_spread_as_well(xavie
     monkeypatch.setattr(CalibratedPolicy, 'CHANCE_ALPHA', 0.01)
     assert policy.tail_reserve_m(80.0) > normal_quantile(0.95) * math.hypot(detours_m, energy_m)
     assert policy.planning_budget_j_per_m(near) < loose
+
+
+def test_pecc_cal_measures_the_energy_spread_only_for_the_chance_constraint(xavier_profile, monkeypatch):
+    from pecc_ros1.policy import CalibratedPolicy
+    calls = []
+    monkeypatch.setattr(calibration.PerMetreSpread, 'observe', lambda self, *args: calls.append(args))
+    policy = make_policy(xavier_profile, Settings(mode='pecc_cal', rd_des_m=0.8))
+    policy.update(state(0, budget_j=3000.0, consumed_j=0.0, remaining_m=80.0, travelled_m=0.0))
+    assert calls == []
+    monkeypatch.setattr(CalibratedPolicy, 'CHANCE_ALPHA', 0.05)
+    policy.update(state(1, budget_j=3000.0, consumed_j=10.0, remaining_m=79.0, travelled_m=1.0))
+    assert len(calls) == 1
