@@ -12,6 +12,11 @@ the route's goal) through move_base's action, and reads the CPU time (user + sys
 and move_base used from the goal to its result. Both run at once on the same task, so the ratio does not
 depend on how loaded the machine is. Goal (issue 20): pecc_node at most 10 % of move_base's CPU. Printed,
 not asserted. The navigation workspace must be sourced (./dev.sh nav prints its setup.bash).
+
+Beside them, in the same run, a bare rospy node: subscribed to every topic pecc_node subscribes (as the
+master lists them, with their message types), with callbacks that do nothing, and two rospy timers at
+pecc_node's control and status rates. Its CPU is what any rospy node with those inputs pays here,
+/clock's sim time included (a robot has no /clock); pecc_node's over it is its own work.
 """
 import argparse
 import os
@@ -32,6 +37,26 @@ def node_pid(master, name):
     from xmlrpc.client import ServerProxy
     _code, _message, pid = ServerProxy(master.lookupNode(name)).getPid('/bench')
     return pid
+
+
+def run_bare(pecc_name):
+    """The bare node (module doc): pecc_node's subscriptions and timer rates, doing nothing."""
+    import rosgraph
+    import roslib.message
+    import rospy
+    rospy.init_node('bare_subscriber')
+    master = rosgraph.Master('/bare_subscriber')
+    types = dict(master.getTopicTypes())
+    topics = _subscriptions(master, pecc_name)
+    subscribers = [rospy.Subscriber(topic, roslib.message.get_message_class(types[topic]), lambda _msg: None,
+                                    queue_size=100) for topic in topics if topic in types]
+    rates_hz = [rospy.get_param(pecc_name + '/control_rate_hz', 5.0),
+                rospy.get_param(pecc_name + '/status_rate_hz', 2.0)]
+    timers = [rospy.Timer(rospy.Duration(1.0 / rate_hz), lambda _event: None) for rate_hz in rates_hz]
+    rospy.loginfo('bare_subscriber: %d topics (%s), timers at %s Hz', len(subscribers), ', '.join(topics), rates_hz)
+    rospy.spin()
+    del timers
+    return 0
 
 
 def measure(args):
@@ -63,20 +88,29 @@ def measure(args):
         Client('/pecc', timeout=30.0).update_configuration({'mode': args.mode, 'delta': args.delta})
         master = rosgraph.Master('/bench', master_uri=uri)
         pecc, move_base = psutil.Process(node_pid(master, '/pecc')), psutil.Process(node_pid(master, '/move_base'))
+        bare = psutil.Process(children.start('bare', [sys.executable, os.path.abspath(__file__), '--bare']).pid)
+        wait_for(lambda: _subscriptions(master, '/bare_subscriber') == _subscriptions(master, '/pecc'), 30.0,
+                 'the bare node subscribed to what pecc_node is')
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = 'map'
         goal.target_pose.header.stamp = rospy.Time.now()
         x_m, y_m = args.goal if args.goal else get_route(args.route).waypoints_xy_m[-1]
         goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = float(x_m), float(y_m)
         goal.target_pose.pose.orientation.w = 1.0
-        before = cpu_seconds(pecc), cpu_seconds(move_base), time.monotonic(), rospy.get_time()
+        before = cpu_seconds(pecc), cpu_seconds(move_base), cpu_seconds(bare), time.monotonic(), rospy.get_time()
         client.send_goal(goal)
         client.wait_for_result(rospy.Duration(1800.0))
-        after = cpu_seconds(pecc), cpu_seconds(move_base), time.monotonic(), rospy.get_time()
+        after = cpu_seconds(pecc), cpu_seconds(move_base), cpu_seconds(bare), time.monotonic(), rospy.get_time()
         return {'state': client.get_state(), 'pecc_cpu_s': after[0] - before[0],
-                'move_base_cpu_s': after[1] - before[1], 'wall_s': after[2] - before[2], 'sim_s': after[3] - before[3]}
+                'move_base_cpu_s': after[1] - before[1], 'bare_cpu_s': after[2] - before[2],
+                'wall_s': after[3] - before[3], 'sim_s': after[4] - before[4]}
     finally:
         children.stop_all()
+
+
+def _subscriptions(master, name):
+    """The topics the master lists node name as subscribing to, sorted."""
+    return sorted(topic for topic, nodes in master.getSystemState()[1] if name in nodes)
 
 
 def main(argv=None):
@@ -89,13 +123,19 @@ def main(argv=None):
     parser.add_argument('--delta', type=float, default=10.0)
     parser.add_argument('--speedup', type=float, default=2.0)
     parser.add_argument('--port', type=int, default=0)
+    parser.add_argument('--bare', action='store_true', help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
+    if args.bare:
+        return run_bare('/pecc')
     result = measure(args)
     share = result['pecc_cpu_s'] / result['move_base_cpu_s'] if result['move_base_cpu_s'] > 0 else float('nan')
     print('route %s seed %d, %s, speed-up %g: goal state %d after %.1f s of sim time (%.1f s wall)'
           % (args.route, args.seed, args.mode, args.speedup, result['state'], result['sim_s'], result['wall_s']))
-    print('CPU seconds over the task: pecc_node %.2f, move_base %.2f' % (result['pecc_cpu_s'],
-                                                                        result['move_base_cpu_s']))
+    print('CPU seconds over the task: pecc_node %.2f, move_base %.2f, a bare rospy node with pecc_node\'s '
+          'subscriptions and timers %.2f' % (result['pecc_cpu_s'], result['move_base_cpu_s'], result['bare_cpu_s']))
+    print('bare node / move_base CPU: %.3f; pecc_node over the bare node: %.2f CPU s (%.3f of move_base\'s)'
+          % (result['bare_cpu_s'] / result['move_base_cpu_s'], result['pecc_cpu_s'] - result['bare_cpu_s'],
+             (result['pecc_cpu_s'] - result['bare_cpu_s']) / result['move_base_cpu_s']))
     print('pecc_node / move_base CPU: %.3f (goal <= %.2f: %s)' % (share, SHARE_TARGET,
                                                                   'met' if share <= SHARE_TARGET else 'NOT met'))
     return 0 if result['state'] == 3 else 1
