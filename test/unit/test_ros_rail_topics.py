@@ -30,6 +30,8 @@ def test_railpowers_rails_share_one_subscription_and_take_their_own_names():
     assert topic.read(rail_powers(['GPU', 'CPU'], [9.0, 4.5])) == [('CPU', 12.5, 4.5)]
     assert topic.read(rail_powers(['MOTORS', 'CPU'], [20.0, 4.0], stamp_s=0.0)) == [('MOTORS', None, 20.0),
                                                                                     ('CPU', None, 4.0)]
+    # Names in another case are the same rails (ina_publisher names them as its sensors do).
+    assert topic.read(rail_powers(['cpu', 'Motors'], [4.0, 20.0])) == [('CPU', 12.5, 4.0), ('MOTORS', 12.5, 20.0)]
 
 
 def test_a_railpowers_message_whose_lists_differ_is_an_error_naming_the_topic():

@@ -4,8 +4,8 @@ read into rail samples), and the pecc_ros1/RailPowers that ina_publisher and the
 - std_msgs/Float32, Float64: one rail a topic, in W, stamped on arrival.
 - sensor_msgs/BatteryState: one rail a topic, |voltage x current|, stamped by its header (0: on arrival).
 - pecc_ros1/RailPowers: several rails a topic, one message a read cycle (ina_publisher ~rails), stamped by
-  its header (0: on arrival). Each configured rail takes its own name's power out of every message; a
-  rail the message leaves out (its read failed that cycle) has no sample then, as when a one-rail topic
+  its header (0: on arrival). Each configured rail takes its own name's power (in any case) out of every
+  message; a rail the message leaves out (its read failed that cycle) has no sample then, as when a one-rail topic
   misses a cycle, and names the configuration does not list are not metered.
 
 A message that cannot be read (a RailPowers with names and power_w of different lengths) gives every
@@ -93,8 +93,10 @@ class RailTopic(object):
         if len(names) != len(powers_w):
             raise RailMessageError('%d names but %d powers: the message is dropped' % (len(names), len(powers_w)))
         stamp_s = _stamp_s(msg.header)
-        wanted = self.names
-        return [(name, stamp_s, float(power_w)) for name, power_w in zip(names, powers_w) if name in wanted]
+        # Names match whatever their case, as a one-rail topic's name (the rail's, lowercased) always did.
+        wanted = dict((name.lower(), name) for name in self.names)
+        taken = ((wanted.get(str(name).lower()), power_w) for name, power_w in zip(names, powers_w))
+        return [(name, stamp_s, float(power_w)) for name, power_w in taken if name is not None]
 
 
 def rail_topics(rails):
