@@ -3,6 +3,8 @@ import math
 import types
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from pecc_ros1.param_checks import ConfigError, parse_rails
 from pecc_ros1.ros.robot.rail_topics import RailMessageError, rail_topics
@@ -63,3 +65,20 @@ def test_only_railpowers_rails_may_share_a_topic(types_):
     with pytest.raises(ConfigError, match=r'~rails: rails CPU, GPU share topic /shared, but a \w+ topic carries one '
                                           r'rail \(only RailPowers topics carry several\)'):
         parse_rails(entries)
+
+
+@given(names=st.lists(st.one_of(st.text(max_size=8), st.sampled_from(['CPU', 'cpu', 'GPU']))),
+       powers_w=st.lists(st.floats(allow_nan=True, allow_infinity=True)),
+       stamp_s=st.floats(allow_nan=False, allow_infinity=False))
+def test_any_railpowers_content_gives_samples_of_the_configured_rails_or_a_reading_error(names, powers_w, stamp_s):
+    [topic] = topics_of([{'name': 'CPU', 'topic': MULTI, 'type': 'RailPowers'},
+                         {'name': 'GPU', 'topic': MULTI, 'type': 'RailPowers'}])
+    try:
+        samples = topic.read(rail_powers(names, powers_w, stamp_s))
+    except RailMessageError as error:
+        assert len(names) != len(powers_w) and str(error).startswith(MULTI)
+        return
+    assert len(samples) == sum(1 for name in names if name.lower() in ('cpu', 'gpu'))
+    for name, stamp, power_w in samples:
+        assert name in ('CPU', 'GPU') and isinstance(power_w, float)
+        assert stamp == (stamp_s if stamp_s > 0.0 else None)
