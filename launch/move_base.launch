@@ -10,9 +10,11 @@
        doc="dwa_local_planner/DWAPlannerROS | base_local_planner/TrajectoryPlannerROS"/>
   <arg name="output" default="log"/>
   <arg name="respawn" default="false"/>
+  <arg name="respawn_delay" default="0.0" doc="with respawn: seconds between its death and the new one"/>
   <arg name="config_dir" default="$(find pecc_ros1)/config/move_base"/>
 
-  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)" respawn="$(arg respawn)">
+  <node pkg="move_base" type="move_base" name="move_base" output="$(arg output)" respawn="$(arg respawn)"
+        respawn_delay="$(arg respawn_delay)">
     <param name="base_global_planner" value="$(arg base_global_planner)"/>
     <param name="base_local_planner" value="$(arg base_local_planner)"/>
     <rosparam file="$(arg config_dir)/move_base.yaml" command="load"/>

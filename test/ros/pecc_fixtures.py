@@ -203,7 +203,8 @@ def forget_killed_node(name, uri):
         left = master.lookupNode(name)
     except rosgraph.MasterError:
         return
-    raise AssertionError('the master still lists %s, at %s' % (name, left))
+    if left in (uri, nobody):  # else a new node of that name (a respawn) has registered since: fine
+        raise AssertionError('the master still lists %s, at %s' % (name, left))
 
 
 def start_pecc_node(params, wait=True):

@@ -35,6 +35,8 @@
     <arg name="base_global_planner" value="$(arg base_global_planner)"/>
     <arg name="base_local_planner" value="$(arg base_local_planner)"/>
     <arg name="respawn" value="$(arg move_base_respawn)"/>
+    <!-- Time for real_stack_faults to have the master forget the killed one (its port may be reused). -->
+    <arg name="respawn_delay" value="2.0"/>
   </include>
   <include if="$(arg pecc)" file="$(find pecc_ros1)/launch/pecc.launch">
     <arg name="profile" value="$(arg profile)"/>

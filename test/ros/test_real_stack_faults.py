@@ -18,6 +18,7 @@ import tempfile
 import unittest
 import xmlrpc.client
 
+import psutil
 import rosgraph
 import rospy
 import rostest
@@ -122,9 +123,13 @@ class RealStackFaultsTest(unittest.TestCase):
         world.reset()
         start_s = world.send(CORNER_XY)
         fx.wait_for(lambda: any(s.task_active for s in world.statuses_between(start_s, 1e9)), 60.0, 'the task')
-        old_pid = move_base_pid()
+        old_uri, old_pid = rosgraph.Master('/test_real_stack_faults').lookupNode('/move_base'), move_base_pid()
         os.kill(old_pid, signal.SIGKILL)
         killed_s = rospy.get_time()
+        # Dead, its port may go to a node of a rostest running beside this one, which the respawned
+        # move_base's registration would then shut down: the master forgets the dead one first.
+        fx.wait_for(lambda: not pid_alive(old_pid), 30.0, 'the killed move_base to be gone')
+        fx.forget_killed_node('/move_base', old_uri)
         fx.wait_for(lambda: move_base_pid(default=old_pid) != old_pid, 120.0, 'roslaunch to respawn move_base')
         fx.wait_for(lambda: any(not s.task_active for s in world.statuses_between(killed_s, 1e9)), 60.0,
                     'pecc_node to close the task')
@@ -156,6 +161,14 @@ class RealStackFaultsTest(unittest.TestCase):
             restored = planner.get_configuration(timeout=10.0)
             self.assertEqual((restored['max_vel_x'], restored['max_vel_trans']), (0.7, 0.75), signum)
             self.assertEqual(fx.policy_files(self.cpu_root, 'scaling_governor'), governors)
+
+
+def pid_alive(pid):
+    """pid runs (a zombie its parent has not reaped yet counts as gone)."""
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
 
 
 def move_base_pid(default=None):
