@@ -97,7 +97,6 @@ class PeccNode(object):
         self._rail_inbox = collections.deque()  # type: collections.deque
         self._goal_seen_s = {}  # type: Dict[str, float]  # goal id -> when /move_base/goal showed it
         self._goal_xy = {}  # type: Dict[str, Optional[Tuple[float, float]]]  # goal id -> its position (global frame)
-        self._task_goal_xy = None  # type: Optional[Tuple[float, float]]  # the task in progress's goal, if known
         self.plans_ignored = 0  # plans not for the task in progress (a make_plan query's, the last task's ...)
         self.last_plan_ignored = None  # type: Optional[str]
         self.plan_repeats = 0  # second copies of a planning cycle, skipped
@@ -286,11 +285,18 @@ class PeccNode(object):
             if self.controller.task_active:  # between tasks it waits for its task (_adopt_early_plan)
                 self._use_plan_if_for_task(points)
 
+    def _task_goal_xy(self):
+        # type: () -> Optional[Tuple[float, float]]
+        """The task in progress's goal; None when none runs, its goal message has not come yet (/status and
+        /goal come on connections of their own), or it is in another frame."""
+        goal_id = self.tracker.active_goal_id
+        return None if goal_id is None else self._goal_xy.get(goal_id)
+
     def _use_plan_if_for_task(self, points):
         # type: (List[Tuple[float, float]]) -> bool
         """Give the controller a plan that ends at the task's goal (any, when the goal is not known);
         count and log the others (a make_plan query's, the last task's). Call with the lock held."""
-        goal_xy = self._task_goal_xy
+        goal_xy = self._task_goal_xy()
         if goal_xy is not None and not plan_ends_at(points[-1], goal_xy, self.config.plan_goal_tolerance_m):
             self._ignore_plan('it ends at (%.2f, %.2f), not at the goal (%.2f, %.2f)' % (
                 points[-1][0], points[-1][1], goal_xy[0], goal_xy[1]))
@@ -350,9 +356,6 @@ class PeccNode(object):
             for goal_id in [g for g in self._goal_xy if g not in self._goal_seen_s]:
                 del self._goal_xy[goal_id]
             self._goal_xy[msg.goal_id.id] = self._goal_in_global_frame(msg.goal.target_pose)
-            if msg.goal_id.id == self.tracker.active_goal_id and self._task_goal_xy is None:
-                # /status and /goal come on connections of their own: the task may have started first.
-                self._task_goal_xy = self._goal_xy[msg.goal_id.id]
         rospy.loginfo('goal %s sent to move_base: (%.2f, %.2f) in %s', msg.goal_id.id,
                       msg.goal.target_pose.pose.position.x, msg.goal.target_pose.pose.position.y,
                       msg.goal.target_pose.header.frame_id)
@@ -405,13 +408,11 @@ class PeccNode(object):
         now_s = rospy.get_time()
         for event in events:
             if event.kind == START:
-                self._task_goal_xy = self._goal_xy.get(event.goal_id)
                 self.controller.start_task(event.goal_id, now_s, self.battery.task_budget_j(now_s))
                 self._adopt_early_plan(event)
             elif event.kind == END:
                 self.controller.end_task(now_s, event.outcome)
                 self._keep_power_ratio()
-                self._task_goal_xy = None
                 if self.restore_at_task_end:
                     self._restore_actuators()
         self.publish_status()
