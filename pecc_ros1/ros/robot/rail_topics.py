@@ -11,6 +11,7 @@ read into rail samples), and the pecc_ros1/RailPowers that ina_publisher and the
 A message that cannot be read (a RailPowers with names and power_w of different lengths) gives every
 rail of its topic a NaN sample, so the meter counts it as invalid and the node can say why.
 """
+import collections
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import rospy
@@ -57,6 +58,8 @@ class RailTopic(object):
         self.topic = topic
         self.msg_type = msg_type
         self.names = list(names)
+        # A RailPowers name matches whatever its case, as a one-rail topic (the rail's name lowercased) did.
+        self._name_by_key = dict((name.lower(), name) for name in self.names)
         self._read = {'Float32': self._read_number, 'Float64': self._read_number,
                       'BatteryState': self._read_battery,
                       MULTI_RAIL_TYPE: self._read_rail_powers}[msg_type]  # type: Callable[[object], List[Sample]]
@@ -93,9 +96,7 @@ class RailTopic(object):
         if len(names) != len(powers_w):
             raise RailMessageError('%d names but %d powers: the message is dropped' % (len(names), len(powers_w)))
         stamp_s = _stamp_s(msg.header)
-        # Names match whatever their case, as a one-rail topic's name (the rail's, lowercased) always did.
-        wanted = dict((name.lower(), name) for name in self.names)
-        taken = ((wanted.get(str(name).lower()), power_w) for name, power_w in zip(names, powers_w))
+        taken = ((self._name_by_key.get(str(name).lower()), power_w) for name, power_w in zip(names, powers_w))
         return [(name, stamp_s, float(power_w)) for name, power_w in taken if name is not None]
 
 
@@ -103,10 +104,8 @@ def rail_topics(rails):
     # type: (Sequence[RailSpec]) -> List[RailTopic]
     """The topics to subscribe, in the order of ~rails (parse_rails has checked that only RailPowers
     rails share a topic)."""
-    by_topic = {}  # type: Dict[str, RailTopic]
+    by_topic = collections.OrderedDict()  # type: Dict[str, List[RailSpec]]
     for rail in rails:
-        if rail.topic in by_topic:
-            by_topic[rail.topic].names.append(rail.name)
-        else:
-            by_topic[rail.topic] = RailTopic(rail.topic, rail.msg_type, [rail.name])
-    return list(by_topic.values())
+        by_topic.setdefault(rail.topic, []).append(rail)
+    return [RailTopic(topic, sharing[0].msg_type, [rail.name for rail in sharing])
+            for topic, sharing in by_topic.items()]
