@@ -4,7 +4,7 @@ the same route.
 
     source <the navigation workspace>/devel/setup.bash && source .ws/devel/setup.bash --extend
     .venv/bin/python bench/node_overhead_real_stack.py [--route RS] [--seed 9] [--goal X,Y] [--mode pecc_cal]
-        [--delta 10] [--speedup 2] [--port N]
+        [--delta 10] [--speedup 2] [--port N] [--breakdown]
 
 It starts launch/sim_demo.launch with move_base:=real and no demo client (sim_agr's robot, the real move_base
 with NavfnROS + DWAPlannerROS, pecc_node, latency_monitor) on a master of its own, drives one goal (default:
@@ -14,9 +14,11 @@ depend on how loaded the machine is. Goal (issue 20): pecc_node at most 10 % of 
 not asserted. The navigation workspace must be sourced (./dev.sh nav prints its setup.bash).
 
 Beside them, in the same run, a bare rospy node: subscribed to every topic pecc_node subscribes (as the
-master lists them, with their message types), with callbacks that do nothing, and two rospy timers at
-pecc_node's control and status rates. Its CPU is what any rospy node with those inputs pays here,
-/clock's sim time included (a robot has no /clock); pecc_node's over it is its own work.
+master lists them, with their message types; the plan as rospy.AnyMsg, as pecc_node takes it), with
+callbacks that do nothing, and two rospy timers at pecc_node's control and status rates. Its CPU is what
+any rospy node with those inputs pays here, /clock's sim time included (a robot has no /clock);
+pecc_node's over it is its own work. --breakdown adds bare nodes that each leave out one group of those
+inputs (BREAKDOWN), down to /clock and the timers alone.
 """
 import argparse
 import os
@@ -31,6 +33,10 @@ sys.path.insert(0, HERE)
 from node_overhead import Children, cpu_seconds, wait_for  # noqa: E402
 
 SHARE_TARGET = 0.10
+# --breakdown: bare nodes that each leave out one group of pecc_node's inputs (topic names containing any
+# of these; '' leaves out all but /clock, which every rospy node under sim time takes).
+BREAKDOWN = (('without the rails', ('/ina_publisher/',)), ('without /tf', ('/tf',)),
+             ('without move_base\'s topics', ('/move_base/',)), ('/clock and timers only', ('',)))
 
 
 def node_pid(master, name):
@@ -39,21 +45,30 @@ def node_pid(master, name):
     return pid
 
 
-def run_bare(pecc_name):
+def bare_topics(topics, leave_out):
+    """The topics a bare node subscribes: topics but /clock (rospy takes it under sim time) and those naming
+    any of leave_out ('' names all)."""
+    return [topic for topic in topics if topic != '/clock' and not any(part in topic for part in leave_out)]
+
+
+def run_bare(pecc_name, name='bare_subscriber', leave_out=()):
     """The bare node (module doc): pecc_node's subscriptions and timer rates, doing nothing."""
     import rosgraph
     import roslib.message
     import rospy
-    rospy.init_node('bare_subscriber')
-    master = rosgraph.Master('/bare_subscriber')
+    rospy.init_node(name)
+    master = rosgraph.Master('/' + name)
     types = dict(master.getTopicTypes())
-    topics = _subscriptions(master, pecc_name)
-    subscribers = [rospy.Subscriber(topic, roslib.message.get_message_class(types[topic]), lambda _msg: None,
-                                    queue_size=100) for topic in topics if topic in types]
+    topics = bare_topics(_subscriptions(master, pecc_name), leave_out)
+    # pecc_node takes the plan serialized (ros.robot.plan_topic): so does the bare node, as rospy.AnyMsg.
+    message_class = {topic: rospy.AnyMsg if types[topic] == 'nav_msgs/Path'
+                     else roslib.message.get_message_class(types[topic]) for topic in topics if topic in types}
+    subscribers = [rospy.Subscriber(topic, message_class[topic], lambda _msg: None, queue_size=100)
+                   for topic in sorted(message_class)]
     rates_hz = [rospy.get_param(pecc_name + '/control_rate_hz', 5.0),
                 rospy.get_param(pecc_name + '/status_rate_hz', 2.0)]
     timers = [rospy.Timer(rospy.Duration(1.0 / rate_hz), lambda _event: None) for rate_hz in rates_hz]
-    rospy.loginfo('bare_subscriber: %d topics (%s), timers at %s Hz', len(subscribers), ', '.join(topics), rates_hz)
+    rospy.loginfo('%s: %d topics (%s), timers at %s Hz', name, len(subscribers), ', '.join(topics), rates_hz)
     rospy.spin()
     del timers
     return 0
@@ -88,24 +103,35 @@ def measure(args):
         Client('/pecc', timeout=30.0).update_configuration({'mode': args.mode, 'delta': args.delta})
         master = rosgraph.Master('/bench', master_uri=uri)
         pecc, move_base = psutil.Process(node_pid(master, '/pecc')), psutil.Process(node_pid(master, '/move_base'))
-        bare = psutil.Process(children.start('bare', [sys.executable, os.path.abspath(__file__), '--bare']).pid)
-        wait_for(lambda: _subscriptions(master, '/bare_subscriber') == _subscriptions(master, '/pecc'), 30.0,
-                 'the bare node subscribed to what pecc_node is')
+        variants = [('bare_subscriber', ())] + ([('bare_%d' % number, leave_out) for number, (_label, leave_out)
+                                                  in enumerate(BREAKDOWN)] if args.breakdown else [])
+        bares = [_start_bare(children, master, name, leave_out) for name, leave_out in variants]
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = 'map'
         goal.target_pose.header.stamp = rospy.Time.now()
         x_m, y_m = args.goal if args.goal else get_route(args.route).waypoints_xy_m[-1]
         goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = float(x_m), float(y_m)
         goal.target_pose.pose.orientation.w = 1.0
-        before = cpu_seconds(pecc), cpu_seconds(move_base), cpu_seconds(bare), time.monotonic(), rospy.get_time()
+        processes = [pecc, move_base] + bares
+        before = [cpu_seconds(process) for process in processes], time.monotonic(), rospy.get_time()
         client.send_goal(goal)
         client.wait_for_result(rospy.Duration(1800.0))
-        after = cpu_seconds(pecc), cpu_seconds(move_base), cpu_seconds(bare), time.monotonic(), rospy.get_time()
-        return {'state': client.get_state(), 'pecc_cpu_s': after[0] - before[0],
-                'move_base_cpu_s': after[1] - before[1], 'bare_cpu_s': after[2] - before[2],
-                'wall_s': after[3] - before[3], 'sim_s': after[4] - before[4]}
+        after = [cpu_seconds(process) for process in processes], time.monotonic(), rospy.get_time()
+        used = [end - start for start, end in zip(before[0], after[0])]
+        return {'state': client.get_state(), 'pecc_cpu_s': used[0], 'move_base_cpu_s': used[1],
+                'bare_cpu_s': used[2], 'breakdown_cpu_s': used[3:], 'wall_s': after[1] - before[1],
+                'sim_s': after[2] - before[2]}
     finally:
         children.stop_all()
+
+
+def _start_bare(children, master, name, leave_out):
+    """A bare node (run_bare) as a child; returned once the master lists it on the topics it should take."""
+    argv = [sys.executable, os.path.abspath(__file__), '--bare', name] + ['--leave-out=' + part for part in leave_out]
+    process = psutil.Process(children.start(name, argv).pid)
+    expected = sorted(bare_topics(_subscriptions(master, '/pecc'), leave_out) + ['/clock'])
+    wait_for(lambda: _subscriptions(master, '/' + name) == expected, 30.0, '%s subscribed to %s' % (name, expected))
+    return process
 
 
 def _subscriptions(master, name):
@@ -123,10 +149,13 @@ def main(argv=None):
     parser.add_argument('--delta', type=float, default=10.0)
     parser.add_argument('--speedup', type=float, default=2.0)
     parser.add_argument('--port', type=int, default=0)
-    parser.add_argument('--bare', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--breakdown', action='store_true',
+                        help='also run bare nodes that each leave out one group of inputs (BREAKDOWN)')
+    parser.add_argument('--bare', metavar='NAME', help=argparse.SUPPRESS)
+    parser.add_argument('--leave-out', action='append', default=[], help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.bare:
-        return run_bare('/pecc')
+        return run_bare('/pecc', args.bare, tuple(args.leave_out))
     result = measure(args)
     share = result['pecc_cpu_s'] / result['move_base_cpu_s'] if result['move_base_cpu_s'] > 0 else float('nan')
     print('route %s seed %d, %s, speed-up %g: goal state %d after %.1f s of sim time (%.1f s wall)'
@@ -136,6 +165,8 @@ def main(argv=None):
     print('bare node / move_base CPU: %.3f; pecc_node over the bare node: %.2f CPU s (%.3f of move_base\'s)'
           % (result['bare_cpu_s'] / result['move_base_cpu_s'], result['pecc_cpu_s'] - result['bare_cpu_s'],
              (result['pecc_cpu_s'] - result['bare_cpu_s']) / result['move_base_cpu_s']))
+    for (label, _leave_out), cpu_s in zip(BREAKDOWN, result['breakdown_cpu_s']):
+        print('  a bare node %s: %.2f CPU s, %.3f of move_base\'s' % (label, cpu_s, cpu_s / result['move_base_cpu_s']))
     print('pecc_node / move_base CPU: %.3f (goal <= %.2f: %s)' % (share, SHARE_TARGET,
                                                                   'met' if share <= SHARE_TARGET else 'NOT met'))
     return 0 if result['state'] == 3 else 1
