@@ -101,14 +101,16 @@ class PlanTracker(object):
         high_m = min(self.plan_length_m, window[1])
         starts_m = cumulative_m[:-1]
         ends_m = cumulative_m[1:]
-        # Segments overlapping the window; a segment is cut to the part inside it.
-        keep = np.flatnonzero((ends_m >= low_m) & (starts_m <= high_m))
-        if keep.size == 0:
-            keep = np.array([len(starts_m) - 1])
-        seg_start_m = starts_m[keep]
-        seg_len_m = ends_m[keep] - seg_start_m
-        a = points[keep]
-        seg = points[keep + 1] - a
+        # Segments overlapping the window (a slice: the arc lengths ascend); a segment is cut to the part
+        # inside it.
+        first = int(np.searchsorted(ends_m, low_m, 'left'))
+        stop = int(np.searchsorted(starts_m, high_m, 'right'))
+        if stop <= first:
+            first, stop = len(starts_m) - 1, len(starts_m)
+        seg_start_m = starts_m[first:stop]
+        seg_len_m = ends_m[first:stop] - seg_start_m
+        a = points[first:stop]
+        seg = points[first + 1:stop + 1] - a
         rel = np.array([x_m, y_m]) - a
         # Segments shorter than MIN_SEGMENT_M are points: projecting on them would divide by ~0.
         real = seg_len_m > MIN_SEGMENT_M

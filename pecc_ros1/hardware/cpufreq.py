@@ -320,20 +320,24 @@ class CpuFreq(object):
                 self._read_khz(self._path(policy_dir, 'scaling_max_freq')))
 
     # ------------------------------------------------------------------ policies and tables
-    def cpu_online(self, cpu):
-        # type: (int) -> bool
-        """<root>/cpuN/online is 1 (a CPU without the file cannot be taken offline: online)."""
+    def cpu_online(self, cpu, known=None):
+        # type: (int, Optional[Dict[int, bool]]) -> bool
+        """<root>/cpuN/online is 1 (a CPU without the file cannot be taken offline: online). known: the
+        answers already read by the same caller, reused and added to (status() reads each file once)."""
+        if known is not None and cpu in known:
+            return known[cpu]
         path = os.path.join(self.root, 'cpu%d' % cpu, 'online')
-        if not os.path.exists(path):
-            return True
-        return self._read(path) != '0'
+        online = not os.path.exists(path) or self._read(path) != '0'
+        if known is not None:
+            known[cpu] = online
+        return online
 
-    def online_cpus(self):
-        # type: () -> List[int]
-        """The CPUs under root (cpuN/) that are online, ascending."""
+    def online_cpus(self, known=None):
+        # type: (Optional[Dict[int, bool]]) -> List[int]
+        """The CPUs under root (cpuN/) that are online, ascending (known: as for cpu_online)."""
         cpus = [_trailing_number(path) for path in glob.glob(os.path.join(self.root, 'cpu[0-9]*'))
                 if os.path.isdir(path)]
-        return sorted(cpu for cpu in cpus if cpu >= 0 and self.cpu_online(cpu))
+        return sorted(cpu for cpu in cpus if cpu >= 0 and self.cpu_online(cpu, known))
 
     def _cpu_list(self, policy_dir, name):
         # type: (str, str) -> Optional[List[int]]
@@ -347,10 +351,10 @@ class CpuFreq(object):
         except ValueError:
             raise CpuFreqError('%s: expected CPU numbers, read %r' % (path, text))
 
-    def policy_active(self, policy_dir):
-        # type: (str) -> bool
+    def policy_active(self, policy_dir, known=None):
+        # type: (str, Optional[Dict[int, bool]]) -> bool
         """False when the policy is inactive: related_cpus answers EBUSY, none of its CPUs is online, or
-        affected_cpus is empty (kernel 4.9)."""
+        affected_cpus is empty (kernel 4.9). known: as for cpu_online."""
         try:
             related = self._cpu_list(policy_dir, 'related_cpus')
             affected = self._cpu_list(policy_dir, 'affected_cpus')
@@ -358,19 +362,22 @@ class CpuFreq(object):
             if error.errno == errno.EBUSY:
                 return False
             raise
-        if related is not None and not any(self.cpu_online(cpu) for cpu in related):
+        if related is not None and not any(self.cpu_online(cpu, known) for cpu in related):
             return False
         return affected is None or bool(affected)
 
-    def active_policy_dirs(self):
-        # type: () -> List[str]
-        """Policies with at least one online CPU (see policy_active)."""
+    def active_policy_dirs(self, known=None, first_only=False):
+        # type: (Optional[Dict[int, bool]], bool) -> List[str]
+        """Policies with at least one online CPU (see policy_active; known: as for cpu_online), or only
+        the first of them."""
         active = []
         for policy_dir in self.policy_dirs:
-            if not self.policy_active(policy_dir):
+            if not self.policy_active(policy_dir, known):
                 LOG.debug('%s: all CPUs offline, skipped', policy_dir)
                 continue
             active.append(policy_dir)
+            if first_only:
+                break
         if not active:
             raise CpuFreqError('%s: every cpufreq policy has all its CPUs offline' % self.root)
         return active
@@ -479,9 +486,12 @@ class CpuFreq(object):
 
     def status(self):
         # type: () -> CpuFreqStatus
-        """The CPUs online, the measured frequency and the cap of the first active policy (a few sysfs reads)."""
-        policy_dir = self.active_policy_dirs()[0]
-        return CpuFreqStatus(self.online_cpus(),
+        """The CPUs online, the measured frequency and the cap of the first active policy (a few sysfs
+        reads, each CPU's online file once: pecc_node calls this at its status rate)."""
+        known = {}  # type: Dict[int, bool]
+        online = self.online_cpus(known)
+        policy_dir = self.active_policy_dirs(known, first_only=True)[0]
+        return CpuFreqStatus(online,
                              khz_to_hz(self._read_khz(self._path(policy_dir, 'scaling_cur_freq'))),
                              khz_to_hz(self._read_khz(self._path(policy_dir, 'scaling_max_freq'))))
 

@@ -421,6 +421,26 @@ def test_status_reports_the_measured_frequency_and_the_cores_online_not_the_pin(
     assert 'running %.4g GHz (scaling_cur_freq)' % (XAVIER_HZ[4] / 1e9) in status.describe()
 
 
+def test_status_reads_each_online_file_once_and_takes_the_first_active_policy(cpu_root, monkeypatch):
+    fs.set_cpus_online(cpu_root, [4, 5, 6, 7])  # policy0 and policy2 inactive
+    write(cpu_root, 'policy4', 'scaling_cur_freq', fs.XAVIER_CARMEL_FREQUENCIES_KHZ[3])
+    backend = CpuFreq(cpu_root)
+    reads = []
+    real_read = _sysfs.read_text
+
+    def counting_read(path):
+        reads.append(os.path.relpath(path, cpu_root))
+        return real_read(path)
+
+    monkeypatch.setattr(_sysfs, 'read_text', counting_read)
+    status = backend.status()
+    assert status.online_cpus == [4, 5, 6, 7]
+    assert status.cur_freq_hz == XAVIER_HZ[3]
+    online_reads = [path for path in reads if path.endswith('online')]
+    assert sorted(online_reads) == sorted(set(online_reads)) and len(online_reads) == 8
+    assert not any(path.startswith(os.path.join('cpufreq', 'policy6')) for path in reads)  # past the first active
+
+
 def test_the_frequency_actuator_carries_the_cpufreq_status_for_status_messages(cpu_root):
     from pecc_ros1.actuators.frequency import FrequencyActuator
     actuator = FrequencyActuator(CpuFreq(cpu_root), 'cpufreq')
