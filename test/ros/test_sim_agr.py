@@ -63,16 +63,22 @@ class Recorder(object):
         self.rails = dict((topic, []) for topic in RAIL_TOPICS + ['/ina_publisher/total'])
         self.tasks = {}      # task id -> ~last_task summary
         self.energy = []
-        rospy.Subscriber('/move_base/NavfnROS/plan', Path, self._on_plan, queue_size=20)
-        rospy.Subscriber('/odom', Odometry, self._on_odom, queue_size=50)
-        rospy.Subscriber('/scan', LaserScan, self._on_scan, queue_size=50)
-        rospy.Subscriber('/cmd_vel', Twist, self._on_cmd, queue_size=50)
-        rospy.Subscriber('/tf', TFMessage, self._on_tf, queue_size=50)
-        rospy.Subscriber(SIM + '/last_task', String, self._on_task, queue_size=10)
-        rospy.Subscriber(SIM + '/true_energy_j', Float64, self._append(self.energy), queue_size=50)
+        self.subscribers = [
+            rospy.Subscriber('/move_base/NavfnROS/plan', Path, self._on_plan, queue_size=20),
+            rospy.Subscriber('/odom', Odometry, self._on_odom, queue_size=50),
+            rospy.Subscriber('/scan', LaserScan, self._on_scan, queue_size=50),
+            rospy.Subscriber('/cmd_vel', Twist, self._on_cmd, queue_size=50),
+            rospy.Subscriber('/tf', TFMessage, self._on_tf, queue_size=50),
+            rospy.Subscriber(SIM + '/last_task', String, self._on_task, queue_size=10),
+            rospy.Subscriber(SIM + '/true_energy_j', Float64, self._append(self.energy), queue_size=50)]
         for topic in self.rails:
             # No queue limit: rospy drops the oldest of a bigger batch than queue_size read at once.
-            rospy.Subscriber(topic, Float64, self._on_rail, callback_args=topic)
+            self.subscribers.append(rospy.Subscriber(topic, Float64, self._on_rail, callback_args=topic))
+
+    def connected(self):
+        """Every subscription has its publisher: a message published from now on is recorded (a plan
+        published before its connection was up would be lost, and a test count one short)."""
+        return all(subscriber.get_num_connections() > 0 for subscriber in self.subscribers)
 
     def _append(self, values):
         def callback(message):
@@ -148,6 +154,7 @@ class SimAgrTest(unittest.TestCase):
         cls.dwa = Client(DWA, timeout=30.0)
         cls.cpu_root = wait_for(lambda: rospy.get_param(SIM + '/cpufreq_root', ''), 10.0, '~cpufreq_root')
         wait_for(lambda: cls.rec.odom, 10.0, 'odometry')
+        wait_for(cls.rec.connected, 10.0, 'every subscription connected to sim_agr')
 
     def setUp(self):
         self.set_cap(1.6)
