@@ -4,7 +4,7 @@ the same route.
 
     source <the navigation workspace>/devel/setup.bash && source .ws/devel/setup.bash --extend
     .venv/bin/python bench/node_overhead_real_stack.py [--route RS] [--seed 9] [--goal X,Y] [--mode pecc_cal]
-        [--delta 10] [--speedup 2] [--port N] [--breakdown]
+        [--delta 10] [--speedup 2] [--wall-clock] [--port N] [--breakdown]
 
 It starts launch/sim_demo.launch with move_base:=real and no demo client (sim_agr's robot, the real move_base
 with NavfnROS + DWAPlannerROS, pecc_node, latency_monitor) on a master of its own, drives one goal (default:
@@ -17,7 +17,8 @@ Beside them, in the same run, a bare rospy node: subscribed to every topic pecc_
 master lists them, with their message types; the plan as rospy.AnyMsg, as pecc_node takes it), with
 callbacks that do nothing, and two rospy timers at pecc_node's control and status rates. Its CPU is what
 any rospy node with those inputs pays here, /clock's sim time included (a robot has no /clock);
-pecc_node's over it is its own work. --breakdown adds bare nodes that each leave out one group of those
+pecc_node's over it is its own work. --wall-clock runs every node on wall time at speed-up 1 with no /clock
+(sim_agr's ~wall_clock), as on a robot. --breakdown adds bare nodes that each leave out one group of those
 inputs (BREAKDOWN), down to /clock and the timers alone.
 """
 import argparse
@@ -85,7 +86,9 @@ def measure(args):
     try:
         children.start('launch', ['roslaunch', '-p', str(port), 'pecc_ros1', 'sim_demo.launch', 'move_base:=real',
                                   'demo_client:=false', 'route:=%s' % args.route, 'seed:=%d' % args.seed,
-                                  'speedup:=%g' % args.speedup, 'work_dir:=%s' % work_dir, 'output:=log'])
+                                  'speedup:=%g' % (1.0 if args.wall_clock else args.speedup),
+                                  'wall_clock:=%s' % str(args.wall_clock).lower(), 'work_dir:=%s' % work_dir,
+                                  'output:=log'])
         wait_for(lambda: master_is_up(uri, '/bench'), 60.0, 'the master')
         import actionlib
         import rosgraph
@@ -129,7 +132,8 @@ def _start_bare(children, master, name, leave_out):
     """A bare node (run_bare) as a child; returned once the master lists it on the topics it should take."""
     argv = [sys.executable, os.path.abspath(__file__), '--bare', name] + ['--leave-out=' + part for part in leave_out]
     process = psutil.Process(children.start(name, argv).pid)
-    expected = sorted(bare_topics(_subscriptions(master, '/pecc'), leave_out) + ['/clock'])
+    topics = _subscriptions(master, '/pecc')
+    expected = sorted(bare_topics(topics, leave_out) + [topic for topic in topics if topic == '/clock'])
     wait_for(lambda: _subscriptions(master, '/' + name) == expected, 30.0, '%s subscribed to %s' % (name, expected))
     return process
 
@@ -149,6 +153,8 @@ def main(argv=None):
     parser.add_argument('--delta', type=float, default=10.0)
     parser.add_argument('--speedup', type=float, default=2.0)
     parser.add_argument('--port', type=int, default=0)
+    parser.add_argument('--wall-clock', action='store_true',
+                        help='no /clock: every node on wall time at speed-up 1, as on a robot')
     parser.add_argument('--breakdown', action='store_true',
                         help='also run bare nodes that each leave out one group of inputs (BREAKDOWN)')
     parser.add_argument('--bare', metavar='NAME', help=argparse.SUPPRESS)
@@ -158,8 +164,9 @@ def main(argv=None):
         return run_bare('/pecc', args.bare, tuple(args.leave_out))
     result = measure(args)
     share = result['pecc_cpu_s'] / result['move_base_cpu_s'] if result['move_base_cpu_s'] > 0 else float('nan')
-    print('route %s seed %d, %s, speed-up %g: goal state %d after %.1f s of sim time (%.1f s wall)'
-          % (args.route, args.seed, args.mode, args.speedup, result['state'], result['sim_s'], result['wall_s']))
+    clock = 'wall clock' if args.wall_clock else 'sim time, speed-up %g' % args.speedup
+    print('route %s seed %d, %s, %s: goal state %d after %.1f s of ROS time (%.1f s wall)'
+          % (args.route, args.seed, args.mode, clock, result['state'], result['sim_s'], result['wall_s']))
     print('CPU seconds over the task: pecc_node %.2f, move_base %.2f, a bare rospy node with pecc_node\'s '
           'subscriptions and timers %.2f' % (result['pecc_cpu_s'], result['move_base_cpu_s'], result['bare_cpu_s']))
     print('bare node / move_base CPU: %.3f; pecc_node over the bare node: %.2f CPU s (%.3f of move_base\'s)'

@@ -18,7 +18,8 @@
   <arg name="base_global_planner" default="navfn/NavfnROS" doc="with move_base:=real: navfn/NavfnROS | global_planner/GlobalPlanner"/>
   <arg name="base_local_planner" default="dwa_local_planner/DWAPlannerROS"
        doc="with move_base:=real: dwa_local_planner/DWAPlannerROS | base_local_planner/TrajectoryPlannerROS"/>
-  <arg name="speedup" default="$(eval 2.0 if move_base == 'real' else 4.0)"
+  <arg name="wall_clock" default="false" doc="true: no /clock, every node on wall time at speed-up 1, as on a robot"/>
+  <arg name="speedup" default="$(eval 1.0 if str(wall_clock).lower() == 'true' else (2.0 if move_base == 'real' else 4.0))"
        doc="sim time per wall second (2 under the real move_base: it plans and controls in sim time)"/>
   <arg name="controllers" default="ee pecc0 pecc_cal" doc="pecc_node modes driven in turn (ee first)"/>
   <arg name="budget" default="0.0" doc="energy budget of the PECC runs [J]; 0 = budget_factor x EE's energy"/>
@@ -33,7 +34,7 @@
   <arg name="rviz" default="false" doc="true: open RViz on rviz/pecc.rviz (the plan coloured by PECC's predicted energy)"/>
   <arg name="output" default="screen"/>
 
-  <param name="/use_sim_time" value="true"/>
+  <param name="/use_sim_time" value="$(eval str(wall_clock).lower() != 'true')"/>
 
   <!-- Made while the launch file is read, before any node starts: pecc_node's cpufreq backend needs it at
        start-up. The command prints the tree's cpu root. -->
@@ -51,6 +52,7 @@
     <param name="route" value="$(arg route)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="speedup" value="$(arg speedup)"/>
+    <param name="wall_clock" value="$(arg wall_clock)"/>
     <param name="sysfs_root" value="$(arg work_dir)/sysfs"/>
     <param name="task_log" value="$(arg work_dir)/sim_tasks.jsonl"/>
   </node>

@@ -30,12 +30,19 @@ class Pacer(object):
         self._wall0 = self._clock()
         self._sim0 = float(sim_s)
 
+    def due_s(self, sim_s):
+        # type: (float) -> float
+        """The wall time (of the injected clock) at which sim_s is due; now before start."""
+        if self._wall0 is None:
+            return self._clock()
+        return self._wall0 + (float(sim_s) - self._sim0) / self.speedup
+
     def wait_until(self, sim_s):
         # type: (float) -> None
         if self._wall0 is None:
             self.start(sim_s)
             return
-        due = self._wall0 + (float(sim_s) - self._sim0) / self.speedup
+        due = self.due_s(sim_s)
         now = self._clock()
         if due > now:
             self._sleep(due - now)

@@ -185,6 +185,17 @@ def test_pacer_sleeps_to_the_speedup_and_rebases_when_far_behind():
         Pacer(0.0)
 
 
+def test_pacer_due_time_follows_the_schedule_and_its_rebase():
+    wall = [100.0]
+    pacer = Pacer(2.0, max_lag_s=0.25, clock=lambda: wall[0], sleep=lambda seconds: None)
+    assert pacer.due_s(5.0) == 100.0     # not started: now
+    pacer.start(1.0)
+    assert pacer.due_s(3.0) == pytest.approx(101.0)
+    wall[0] = 110.0                      # far behind: the next wait re-bases on now
+    pacer.wait_until(3.0)
+    assert pacer.due_s(3.0) == pytest.approx(110.0) and pacer.due_s(4.0) == pytest.approx(110.5)
+
+
 def test_lidar_sees_the_nearest_surface_and_nothing_beyond_its_range():
     angles = beam_angles_rad(4)                     # -pi, -pi/2, 0, pi/2
     ranges = scan_ranges_m(0.0, 0.0, 0.0, [(5.0, 0.0, 1.0), (8.0, 0.0, 1.0), (0.0, -3.0, 0.5)], angles, 25.0)

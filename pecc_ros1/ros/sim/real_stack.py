@@ -220,7 +220,7 @@ class RealStackAgrNode(SimRobotNode):
     def _publish_map(self):
         world = self.session.world
         grid = OccupancyGrid()
-        grid.header.stamp = rospy.Time.from_sec(self.session.time_s)
+        grid.header.stamp = self.stamp(self.session.time_s)
         grid.header.frame_id = self.global_frame
         grid.info.map_load_time = grid.header.stamp
         grid.info.resolution = world.resolution_m

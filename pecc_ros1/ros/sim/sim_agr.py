@@ -45,7 +45,7 @@ from nav_msgs.msg import Path
 from std_msgs.msg import Float64
 
 from pecc_ros1.testing import fake_sysfs
-from pecc_ros1.param_checks import ConfigError, check_choice, check_int, check_text
+from pecc_ros1.param_checks import ConfigError, check_bool, check_choice, check_int, check_text
 from pecc_ros1.ros import params
 from pecc_ros1.ros.sim.dwa_standin import DwaStandin
 from pecc_ros1.ros.sim.make_plan import SimMakePlan
@@ -195,7 +195,7 @@ class SimAgrNode(SimRobotNode):
             rospy.logwarn('sim_agr: goal %s aborted: %s', goal_id, plan.message)
             return
         current_goal = PoseStamped()
-        current_goal.header.stamp = rospy.Time.from_sec(self.session.time_s)
+        current_goal.header.stamp = self.stamp(self.session.time_s)
         current_goal.header.frame_id = self.global_frame
         current_goal.pose = target.pose
         self.current_goal_pub.publish(current_goal)
@@ -203,7 +203,7 @@ class SimAgrNode(SimRobotNode):
         # Where the robot now is (it may have been put at a route's start) goes out at once; the plan
         # follows PLAN_DELAY_S later, like a global planner's, so that nobody combines the new plan
         # with the pose from before.
-        stamp = rospy.Time.from_sec(self.session.time_s)
+        stamp = self.stamp(self.session.time_s)
         self._publish_odom(stamp)
         if immediate is not None:
             rospy.loginfo('sim_agr: goal %s: %s', goal_id, plan.message)
@@ -279,7 +279,7 @@ class SimAgrNode(SimRobotNode):
     def path_message(self, points_xy):
         """A polyline as a grid planner's nav_msgs/Path (map frame, a pose every ~plan_resolution_m)."""
         path = Path()
-        path.header.stamp = rospy.Time.from_sec(self.session.time_s)
+        path.header.stamp = self.stamp(self.session.time_s)
         path.header.frame_id = self.global_frame
         for x_m, y_m, yaw_rad in densify_polyline(points_xy, self.plan_resolution_m):
             pose = PoseStamped()
@@ -316,9 +316,16 @@ def main(argv=None):
         return make_tree_main(argv[1:])
     rospy.init_node(NODE_NAME)
     route_core_logging()
-    if not rospy.get_param('/use_sim_time', False):
+    try:
+        wall_clock = params.get('wall_clock', False, check_bool)
+    except ConfigError as error:
+        rospy.logfatal('sim_agr cannot start: %s', error)
+        return 1
+    if bool(rospy.get_param('/use_sim_time', False)) == wall_clock:
         rospy.logfatal('sim_agr publishes the simulation clock on /clock: set /use_sim_time true before any '
-                       'node starts (<param name="/use_sim_time" value="true"/> in the launch file)')
+                       'node starts (<param name="/use_sim_time" value="true"/> in the launch file)'
+                       if not wall_clock else
+                       'sim_agr ~wall_clock true publishes no /clock: /use_sim_time must be false')
         return 1
     try:
         mode = params.get('move_base', MOVE_BASE_STANDIN, check_choice, choices=MOVE_BASE_MODES)

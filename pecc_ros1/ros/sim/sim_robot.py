@@ -1,11 +1,13 @@
 """What the simulated AGR is under either move_base: the part of sim_agr both of its modes share.
 
 SimRobotNode owns the clock (/clock, sim time speedup x faster than wall time; each step ~1/rail_rate_hz
-of sim time), the rails (/ina_publisher/<rail>, /ina_publisher/total, all in one /ina_publisher/rails),
-/odom and /tf (map->odom identity, odom->base_link), /scan, the Xavier-like cpufreq tree the robot's
-frequency is read from, the battery, ~true_energy_j and ~last_task. A mode gives the session (the robot)
-and what it adds at each step: ros.sim.sim_agr.SimAgrNode plays move_base too (the stand-in),
-ros.sim.real_stack.RealStackAgrNode is driven by the real move_base.
+of sim time; with ~wall_clock true no /clock: every node on wall time at speed-up 1, as on a robot, and
+each stamp the wall time its step is due at), the rails (/ina_publisher/<rail>, /ina_publisher/total,
+all in one /ina_publisher/rails), /odom and /tf (map->odom identity, odom->base_link), /scan, the
+Xavier-like cpufreq tree the robot's frequency is read from, the battery, ~true_energy_j and
+~last_task. A mode gives the session (the robot) and what it adds at each step:
+ros.sim.sim_agr.SimAgrNode plays move_base too (the stand-in), ros.sim.real_stack.RealStackAgrNode is
+driven by the real move_base.
 """
 import json
 import math
@@ -26,7 +28,8 @@ from std_msgs.msg import Float64, String
 from tf2_msgs.msg import TFMessage
 
 from pecc_ros1.testing import fake_sysfs
-from pecc_ros1.param_checks import ConfigError, check_choice, check_int, check_non_negative, check_positive, check_text
+from pecc_ros1.param_checks import (ConfigError, check_bool, check_choice, check_int, check_non_negative,
+                                    check_positive, check_text)
 from pecc_ros1.ros import params
 from pecc_ros1.ros.robot.ina_publisher import RAILS_TOPIC, topic_name_for
 from pecc_ros1.ros.robot.rail_topics import rail_powers, rail_powers_class
@@ -129,6 +132,8 @@ class SimRobotNode(object):
         self.cpu_root = self._prepare_cpufreq_tree()
         self.cpufreq_read_errors = 0
         self._scan_angles = beam_angles_rad(self.scan_beams)
+        self.pacer = Pacer(self.speedup, self.max_lag_s)
+        self._epoch_minus_monotonic_s = time.time() - time.monotonic()  # wall_clock: stamps in epoch time
         self._last_task_summary = None
         self.tasks_finished = 0
 
@@ -153,6 +158,9 @@ class SimRobotNode(object):
         obstacle_count = params.get('obstacle_count', -1, check_int)
         self.obstacle_count = None if obstacle_count < 0 else obstacle_count
         self.speedup = positive('speedup', 4.0)
+        self.wall_clock = params.get('wall_clock', False, check_bool)
+        if self.wall_clock and self.speedup != 1.0:
+            raise ParameterError('~speedup: %g with ~wall_clock true (wall time runs at 1)' % self.speedup)
         self.rail_rate_hz = positive('rail_rate_hz', 50.0)
         self.step_s = 1.0 / self.rail_rate_hz
         self.odom_rate_hz = positive('odom_rate_hz', 20.0)
@@ -192,7 +200,7 @@ class SimRobotNode(object):
         return max(10, int(math.ceil(rate_hz * self.speedup)))
 
     def _make_publishers(self):
-        self.clock_pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        self.clock_pub = None if self.wall_clock else rospy.Publisher('/clock', Clock, queue_size=10)
         self.odom_pub = rospy.Publisher('/odom', Odometry, queue_size=self._wall_second_of(self.odom_rate_hz))
         # What tf2_ros.TransformBroadcaster does, without tf2_py (broken on Melodic + Python 3).
         self.tf_pub = rospy.Publisher('/tf', TFMessage, queue_size=20)
@@ -209,8 +217,16 @@ class SimRobotNode(object):
         self.last_task_pub = rospy.Publisher('~last_task', String, queue_size=1, latch=True)
 
     # ------------------------------------------------------------------ main loop
+    def stamp(self, session_s):
+        # type: (float) -> rospy.Time
+        """The ROS time of session time session_s: itself under sim time; with ~wall_clock, the wall
+        time its step is due at (the pacer re-bases after a lag, so stamps stay on the wall clock)."""
+        if not self.wall_clock:
+            return rospy.Time.from_sec(session_s)
+        return rospy.Time.from_sec(self._epoch_minus_monotonic_s + self.pacer.due_s(session_s))
+
     def spin(self):
-        pacer = Pacer(self.speedup, self.max_lag_s)
+        pacer = self.pacer
         pacer.start(self.session.time_s)
         wall0, sim0 = time.monotonic(), self.session.time_s
         while not rospy.is_shutdown():
@@ -236,14 +252,15 @@ class SimRobotNode(object):
                           pacer.lag_events)
 
     def _publish_step(self, now_s, events):
-        stamp = rospy.Time.from_sec(now_s)
+        stamp = self.stamp(now_s)
         if self._schedules['rails'].due(now_s):
             # Before /clock: receivers stamp a Float64 rail on arrival, and their clock then reliably
             # holds the previous step's time (published a whole step ago). After it, a busy receiver
             # would stamp some samples with the new time and some with the old one (equal stamps).
             with self._lock:
                 self._publish_rails()
-        self.clock_pub.publish(Clock(clock=stamp))
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=stamp))
         with self._lock:
             self._publish_due(now_s, stamp, events)
 
@@ -251,7 +268,7 @@ class SimRobotNode(object):
         self._published_scan_s = scan_s
         x_m, y_m, yaw_rad = self.session.pose
         scan = LaserScan()
-        scan.header.stamp = rospy.Time.from_sec(scan_s)
+        scan.header.stamp = self.stamp(scan_s)
         scan.header.frame_id = self.base_frame
         scan.angle_min = float(self._scan_angles[0])
         scan.angle_increment = 2.0 * math.pi / self.scan_beams
@@ -270,7 +287,7 @@ class SimRobotNode(object):
             self.rail_pubs[rail].publish(Float64(power_w))
         self.total_pub.publish(Float64(sum(readings.values())))
         # Stamped with the step the readings end (ahead of the clock published next, by one step).
-        self.rails_pub.publish(rail_powers(rospy.Time.from_sec(self.session.time_s), readings))
+        self.rails_pub.publish(rail_powers(self.stamp(self.session.time_s), readings))
 
     def _publish_odom(self, stamp):
         x_m, y_m, yaw_rad = self.session.pose
