@@ -4,7 +4,7 @@ the same route.
 
     source <the navigation workspace>/devel/setup.bash && source .ws/devel/setup.bash --extend
     .venv/bin/python bench/node_overhead_real_stack.py [--route RS] [--seed 9] [--goal X,Y] [--mode pecc_cal]
-        [--delta 10] [--speedup 2] [--wall-clock] [--port N] [--breakdown]
+        [--delta 10] [--speedup 2] [--wall-clock] [--pose-source tf|feedback|auto] [--port N] [--breakdown]
 
 It starts launch/sim_demo.launch with move_base:=real and no demo client (sim_agr's robot, the real move_base
 with NavfnROS + DWAPlannerROS, pecc_node, latency_monitor) on a master of its own, drives one goal (default:
@@ -14,7 +14,8 @@ depend on how loaded the machine is. Goal (issue 20): pecc_node at most 10 % of 
 not asserted. The navigation workspace must be sourced (./dev.sh nav prints its setup.bash).
 
 Beside them, in the same run, a bare rospy node: subscribed to every topic pecc_node subscribes (as the
-master lists them, with their message types; the plan as rospy.AnyMsg, as pecc_node takes it), with
+master lists them, with their message types; the plan and the rails as rospy.AnyMsg, as pecc_node takes
+them), with
 callbacks that do nothing, and two rospy timers at pecc_node's control and status rates. Its CPU is what
 any rospy node with those inputs pays here, /clock's sim time included (a robot has no /clock);
 pecc_node's over it is its own work. --wall-clock runs every node on wall time at speed-up 1 with no /clock
@@ -34,6 +35,7 @@ sys.path.insert(0, HERE)
 from node_overhead import Children, cpu_seconds, wait_for  # noqa: E402
 
 SHARE_TARGET = 0.10
+SERIALIZED_TYPES = ('nav_msgs/Path', 'pecc_ros1/RailPowers')  # pecc_node reads these from their bytes
 # --breakdown: bare nodes that each leave out one group of pecc_node's inputs (topic names containing any
 # of these; '' leaves out all but /clock, which every rospy node under sim time takes).
 BREAKDOWN = (('without the rails', ('/ina_publisher/',)), ('without /tf', ('/tf',)),
@@ -61,8 +63,9 @@ def run_bare(pecc_name, name='bare_subscriber', leave_out=()):
     master = rosgraph.Master('/' + name)
     types = dict(master.getTopicTypes())
     topics = bare_topics(_subscriptions(master, pecc_name), leave_out)
-    # pecc_node takes the plan serialized (ros.robot.plan_topic): so does the bare node, as rospy.AnyMsg.
-    message_class = {topic: rospy.AnyMsg if types[topic] == 'nav_msgs/Path'
+    # pecc_node takes the plan and the rails serialized (ros.robot.plan_topic, rail_topics): so does the
+    # bare node, as rospy.AnyMsg.
+    message_class = {topic: rospy.AnyMsg if types[topic] in SERIALIZED_TYPES
                      else roslib.message.get_message_class(types[topic]) for topic in topics if topic in types}
     subscribers = [rospy.Subscriber(topic, message_class[topic], lambda _msg: None, queue_size=100)
                    for topic in sorted(message_class)]
@@ -88,7 +91,7 @@ def measure(args):
                                   'demo_client:=false', 'route:=%s' % args.route, 'seed:=%d' % args.seed,
                                   'speedup:=%g' % (1.0 if args.wall_clock else args.speedup),
                                   'wall_clock:=%s' % str(args.wall_clock).lower(), 'work_dir:=%s' % work_dir,
-                                  'output:=log'])
+                                  'pose_source:=%s' % args.pose_source, 'output:=log'])
         wait_for(lambda: master_is_up(uri, '/bench'), 60.0, 'the master')
         import actionlib
         import rosgraph
@@ -153,6 +156,8 @@ def main(argv=None):
     parser.add_argument('--delta', type=float, default=10.0)
     parser.add_argument('--speedup', type=float, default=2.0)
     parser.add_argument('--port', type=int, default=0)
+    parser.add_argument('--pose-source', default='', choices=('', 'tf', 'feedback', 'auto'),
+                        help="pecc_node's ~pose_source ('': its default)")
     parser.add_argument('--wall-clock', action='store_true',
                         help='no /clock: every node on wall time at speed-up 1, as on a robot')
     parser.add_argument('--breakdown', action='store_true',

@@ -31,6 +31,7 @@
   <arg name="latency_monitor" default="true" doc="run latency_monitor (observed latency and RD in the table)"/>
   <arg name="demo_client" default="true" doc="false: only the simulated robot and pecc_node (ros_eval drives them)"/>
   <arg name="demo_client_required" default="true" doc="the client's end ends the launch (rosrun pecc_ros1 sim_demo sets false and ends it itself)"/>
+  <arg name="pose_source" default="" doc="pecc_node's ~pose_source: tf | feedback | auto ('': its default)"/>
   <arg name="rviz" default="false" doc="true: open RViz on rviz/pecc.rviz (the plan coloured by PECC's predicted energy)"/>
   <arg name="output" default="screen"/>
 
@@ -70,6 +71,7 @@
     <arg name="cpufreq_root" value="$(arg work_dir)/sysfs/devices/system/cpu"/>
     <arg name="speed_server" value="$(arg planner_server)"/>
     <arg name="plan_topic" value="$(arg plan_topic)"/>
+    <arg name="pose_source" value="$(arg pose_source)"/>
     <arg name="ledger_path" value="$(arg work_dir)/pecc_ledger.jsonl"/>
     <arg name="output" value="$(arg output)"/>
   </include>

@@ -10,8 +10,14 @@ read into rail samples), and the pecc_ros1/RailPowers that ina_publisher and the
 
 A message that cannot be read (a RailPowers with names and power_w of different lengths) gives every
 rail of its topic a NaN sample, so the meter counts it as invalid and the node can say why.
+
+pecc_node takes RailPowers serialized (a rospy.AnyMsg subscription) and reads it from the bytes
+(rail_powers_layout): genpy's deserializing of the names, a few strings 50 times a second that are the
+same in every message, was over a tenth of the node's CPU. The names' bytes are decoded and matched to
+the rails again only when they change. A deserialized RailPowers (a test's, a bag's) is read as well.
 """
 import collections
+import struct
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import rospy
@@ -44,6 +50,48 @@ class RailMessageError(ValueError):
     """A rail message that cannot be read; the text says what is wrong with it."""
 
 
+RAIL_POWERS_TYPE = 'pecc_ros1/RailPowers'
+_UINT32 = struct.Struct('<I')
+_STAMP = struct.Struct('<3I')  # std_msgs/Header's seq, stamp.secs, stamp.nsecs (then string frame_id)
+
+
+def rail_powers_layout(buff):
+    # type: (bytes) -> Tuple[Optional[float], int, int, int]
+    """(header stamp [s] or None when 0, where the names start, where power_w's count is, its count) of a
+    serialized pecc_ros1/RailPowers; RailMessageError when the bytes are not one. The layout: Header
+    (uint32 seq, secs, nsecs, string frame_id), string[] names (uint32 count, each a uint32 length and
+    its bytes), float64[] power_w (uint32 count, then the values)."""
+    try:
+        _seq, secs, nsecs = _STAMP.unpack_from(buff, 0)
+        names_at = _STAMP.size + _UINT32.size + _UINT32.unpack_from(buff, _STAMP.size)[0]
+        (count,) = _UINT32.unpack_from(buff, names_at)
+        offset = names_at + _UINT32.size
+        for _ in range(count):
+            offset += _UINT32.size + _UINT32.unpack_from(buff, offset)[0]
+        (power_count,) = _UINT32.unpack_from(buff, offset)
+    except struct.error as error:
+        raise RailMessageError('%d byte(s) that are not a RailPowers (%s)' % (len(buff), error))
+    if offset + _UINT32.size + 8 * power_count != len(buff):
+        raise RailMessageError('%d byte(s), but a RailPowers of %d power(s) ending at byte %d'
+                               % (len(buff), power_count, offset + _UINT32.size + 8 * power_count))
+    if count != power_count:
+        raise RailMessageError('%d names but %d powers: the message is dropped' % (count, power_count))
+    stamp_s = secs + 1e-9 * nsecs
+    return (stamp_s if stamp_s > 0.0 else None), names_at, offset, power_count
+
+
+def decode_names(buff, names_at, count):
+    # type: (bytes, int, int) -> List[str]
+    """The names of a serialized RailPowers whose names (their count first) start at names_at."""
+    names = []
+    offset = names_at + _UINT32.size
+    for _ in range(count):
+        (length,) = _UINT32.unpack_from(buff, offset)
+        names.append(bytes(buff[offset + _UINT32.size:offset + _UINT32.size + length]).decode('utf-8', 'replace'))
+        offset += _UINT32.size + length
+    return names
+
+
 def _stamp_s(header):
     # type: (object) -> Optional[float]
     stamp_s = header.stamp.to_sec()  # type: ignore[attr-defined]
@@ -63,12 +111,15 @@ class RailTopic(object):
         self._read = {'Float32': self._read_number, 'Float64': self._read_number,
                       'BatteryState': self._read_battery,
                       MULTI_RAIL_TYPE: self._read_rail_powers}[msg_type]  # type: Callable[[object], List[Sample]]
+        # The last names' bytes seen on a serialized RailPowers, and which rail each name is (None: not metered).
+        self._names_bytes = None  # type: Optional[bytes]
+        self._rail_of_name = []  # type: List[Optional[str]]
 
     @property
     def message_class(self):
         # type: () -> Any
         if self.msg_type == MULTI_RAIL_TYPE:
-            return rail_powers_class()
+            return rospy.AnyMsg  # read from its bytes (module doc)
         return {'Float32': Float32, 'Float64': Float64, 'BatteryState': BatteryState}[self.msg_type]
 
     def read(self, msg):
@@ -92,12 +143,30 @@ class RailTopic(object):
         return [(self.names[0], _stamp_s(msg.header), abs(float(msg.voltage) * float(msg.current)))]
 
     def _read_rail_powers(self, msg):
+        buff = getattr(msg, '_buff', None)
+        if buff is not None:
+            return self._read_rail_powers_bytes(msg, buff)
         names, powers_w = msg.names, msg.power_w
         if len(names) != len(powers_w):
             raise RailMessageError('%d names but %d powers: the message is dropped' % (len(names), len(powers_w)))
         stamp_s = _stamp_s(msg.header)
         taken = ((self._name_by_key.get(str(name).lower()), power_w) for name, power_w in zip(names, powers_w))
         return [(name, stamp_s, float(power_w)) for name, power_w in taken if name is not None]
+
+    def _read_rail_powers_bytes(self, msg, buff):
+        # type: (Any, bytes) -> List[Sample]
+        """A serialized RailPowers (a rospy.AnyMsg): the names matched to the rails once per new names."""
+        header = getattr(msg, '_connection_header', None) or {}
+        if header.get('type', RAIL_POWERS_TYPE) != RAIL_POWERS_TYPE:
+            raise RailMessageError('a %s message, not %s' % (header['type'], RAIL_POWERS_TYPE))
+        stamp_s, names_at, powers_at, count = rail_powers_layout(buff)
+        names_bytes = bytes(buff[names_at:powers_at])
+        if names_bytes != self._names_bytes:
+            names = decode_names(buff, names_at, count)
+            self._rail_of_name = [self._name_by_key.get(name.lower()) for name in names]
+            self._names_bytes = names_bytes
+        powers_w = struct.unpack_from('<%dd' % count, buff, powers_at + _UINT32.size)
+        return [(name, stamp_s, power_w) for name, power_w in zip(self._rail_of_name, powers_w) if name is not None]
 
 
 def rail_topics(rails):
