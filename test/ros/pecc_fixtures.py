@@ -388,6 +388,7 @@ class PosePublisher(object):
         self.xy = (0.0, 0.0)
         self.feedback_xy = None  # None: same as xy
         self.enabled = enabled
+        self.feedback_enabled = True  # False: tf only (move_base between goals, or gone)
         self._broadcaster = None
         if use_tf:
             import tf2_ros
@@ -408,7 +409,7 @@ class PosePublisher(object):
             transform.transform.translation.x, transform.transform.translation.y = self.xy
             transform.transform.rotation.w = 1.0
             self._broadcaster.sendTransform(transform)
-        if self._feedback is not None:
+        if self._feedback is not None and self.feedback_enabled:
             msg = MoveBaseActionFeedback()
             msg.header.stamp = now
             msg.feedback.base_position.header.stamp = now

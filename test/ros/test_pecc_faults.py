@@ -284,10 +284,11 @@ class TestPoseTimeout(unittest.TestCase):
         self.publish_budget(100.0, 'the next task')  # 10 J/m on 10 m: the least-J/m pair, whatever is used
         self.move_base.send_goal('t1')
         fx.wait_for(self.decisions, 5.0, 'the t1 decision')
-        # No tf is published: the pose comes from the feedback, and the missing transform is reported.
+        # No tf is published: the pose comes from the feedback, with tf paused meanwhile (said so).
         values = fx.wait_for(lambda: self.inputs()[0] == 0 and self.inputs()[2].get('pose source') == 'feedback'
-                             and self.inputs()[2], 5.0, 'Plan and pose OK, the pose from the feedback')
-        self.assertIn('tf', values)
+                             and self.inputs()[2].get('tf', '').startswith('paused') and self.inputs()[2], 5.0,
+                             'Plan and pose OK, the pose from the feedback, tf paused')
+        self.assertEqual(values['tf'], "paused while move_base's feedback is fresh")
         first = self.observer.status
         self.pose.enabled = False
         level, message, values = fx.wait_for(lambda: self.inputs()[0] == 1 and self.inputs(), 5.0,

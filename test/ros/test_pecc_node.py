@@ -13,6 +13,7 @@ import tempfile
 import time
 import unittest
 
+import rosgraph
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
@@ -116,8 +117,7 @@ class TestModes(unittest.TestCase):
 
     def test_01_pecc0_decides_once_with_the_topic_budget_and_actuates(self):
         world = self.world
-        # tf says the robot is at the plan's start (d_r = 10 m); feedback says 5 m further: tf must win.
-        world.pose.xy, world.pose.feedback_xy = (0.0, 0.0), (5.0, 0.0)
+        world.pose.xy, world.pose.feedback_xy = (0.0, 0.0), None  # the plan's start (d_r = 10 m)
         world.publish_budget(280.0)  # for the next task: E_bpm ~ 28 J/m
         world.move_base.send_goal('g1')
         status = world.wait_decision('g1')
@@ -297,6 +297,38 @@ class TestModes(unittest.TestCase):
         record = world.wait_ledger(9)[-1]
         self.assertEqual((record['task_id'], record['outcome']), ('g9', 'shutdown'))
         world.assert_found_state(self)
+
+
+class TestAutoPose(unittest.TestCase):
+    """~pose_source auto: move_base's feedback while it is fresh, the tf listener paused meanwhile; tf
+    again (its listener resumed) once the feedback stops."""
+
+    def setUp(self):
+        self.world = World(use_tf=True)
+
+    def tearDown(self):
+        self.world.close()
+
+    def tf_subscribed(self):
+        return fx.NODE in dict(rosgraph.Master('/test').getSystemState()[1]).get('/tf', [])
+
+    def remaining_m(self):
+        return self.world.observer.status.remaining_distance_m
+
+    def test_the_feedback_first_and_tf_paused_while_it_is_fresh(self):
+        world = self.world
+        # tf says the robot is at the plan's start (d_r = 10 m); feedback says 5 m further.
+        world.pose.xy, world.pose.feedback_xy = (0.0, 0.0), (5.0, 0.0)
+        world.move_base.send_goal('a1')
+        world.wait_decision('a1')
+        fx.wait_for(lambda: fx.close(self.remaining_m(), 5.0, 1e-3), 5.0, 'd_r from the feedback (5 m)')
+        fx.wait_for(lambda: not self.tf_subscribed(), 5.0, 'the tf listener paused (/tf not subscribed)')
+        world.pose.feedback_enabled = False  # move_base stops sending: tf must take over
+        fx.wait_for(self.tf_subscribed, 5.0, 'the tf listener resumed')
+        fx.wait_for(lambda: fx.close(self.remaining_m(), 10.0, 1e-3), 10.0, 'd_r from tf (10 m)')
+        self.assertEqual(world.observer.diagnostic('Plan and pose')[2].get('pose source'), 'tf')
+        world.move_base.finish('a1', GoalStatus.SUCCEEDED)
+        self.assertEqual(world.wait_ledger(1)[-1]['outcome'], 'succeeded')
 
 
 class TestShutdown(unittest.TestCase):

@@ -1,8 +1,16 @@
 """The robot's pose for pecc_node: tf global_frame -> base_frame, or move_base's feedback base_position.
 
 tf2's Python bindings are often broken on Melodic with Python 3 (tf2_py built for Python 2: importing
-tf2_ros fails with "PyInit__tf2"), so ~pose_source auto falls back to /move_base/feedback when tf2_ros
-cannot be used or the transform is missing.
+tf2_ros fails with "PyInit__tf2"), so ~pose_source auto takes /move_base/feedback alone when tf2_ros
+cannot be used.
+
+With auto the feedback comes first while move_base sends it (a goal runs), and the tf listener is
+paused meanwhile: a Python tf listener deserializes every /tf message into a tf2 buffer, about a tenth
+of pecc_node's CPU beside move_base here (docs/results.md), more on a robot whose /tf carries its
+joints. It is resumed once the feedback is older than TF_PAUSE_FRESH_S (at most half ~pose_timeout_s),
+so tf has the pose again before the feedback counts as lost: between tasks (~estimate plans from that
+pose) and when move_base stops sending. Pausing and resuming talk to the master, so a thread of their
+own does it, never the control loop.
 
 A pose older than ~pose_timeout_s counts as no pose: tf at Time(0) returns the last transform however
 old it is, and the feedback subscriber keeps its last message, so without an age limit a pose lost
@@ -18,11 +26,14 @@ from move_base_msgs.msg import MoveBaseActionFeedback
 from pecc_ros1.param_checks import ConfigError
 
 DEFAULT_POSE_TIMEOUT_S = 3.0
+TF_PAUSE_FRESH_S = 0.5  # auto: feedback at most this old pauses the tf listener, older resumes it
+TF_PAUSED = "paused while move_base's feedback is fresh"
 
 
 class PoseSource(object):
-    """The robot's (x, y) in the global frame: tf global_frame->base_frame when tf works and is fresh,
-    else the base_position of move_base's feedback; None when neither is fresher than timeout_s."""
+    """The robot's (x, y) in the global frame: tf global_frame->base_frame (mode tf), the base_position
+    of move_base's feedback (feedback), or (auto) the feedback while it is fresh and tf when it is not or
+    tf2_ros is unusable; None when none is fresher than timeout_s."""
 
     def __init__(self, mode, global_frame, base_frame, feedback_topic, timeout_s=DEFAULT_POSE_TIMEOUT_S):
         # type: (str, str, str, str, float) -> None
@@ -41,6 +52,8 @@ class PoseSource(object):
         self._buffer = None
         self._listener = None
         self._tf_exceptions = ()  # type: tuple
+        self._tf_toggle = threading.Lock()  # one pause or resume at a time (module doc)
+        self._tf_wanted = True  # auto: whether the tf listener should run
         if mode in ('tf', 'auto'):
             self._start_tf()
         self._subscriber = None
@@ -77,10 +90,17 @@ class PoseSource(object):
 
     def current(self, now_s):
         # type: (float) -> Optional[Tuple[float, float]]
-        """The freshest usable pose at now_s [s, ROS time], tf first; None when none is known or every
-        one is older than timeout_s (or stamped more than timeout_s ahead: from before a clock restart)."""
+        """The first usable pose at now_s [s, ROS time], tf first (auto: the feedback first, the tf
+        listener paused while it is fresh); None when none is known or every one is older than timeout_s
+        (or stamped more than timeout_s ahead: from before a clock restart)."""
+        sources = (('tf', self._tf_pose), ('feedback', self._feedback_pose))
+        if self.mode == 'auto' and self._buffer is not None:
+            feedback = self._feedback_pose()
+            pause_s = min(TF_PAUSE_FRESH_S, 0.5 * self.timeout_s)  # tf back before the feedback is lost
+            self._want_tf(feedback is None or abs(now_s - feedback[2]) > pause_s)
+            sources = sources[::-1]
         newest = None  # type: Optional[Tuple[float, str]]  # (age, source) of the least old stale pose
-        for source, read in (('tf', self._tf_pose), ('feedback', self._feedback_pose)):
+        for source, read in sources:
             found = read()
             if found is None:
                 continue
@@ -97,6 +117,31 @@ class PoseSource(object):
         if newest is not None:
             self._lost(*newest)
         return None
+
+    def _want_tf(self, wanted):
+        # type: (bool) -> None
+        """auto: resume or pause the tf listener, in a thread of its own (module doc)."""
+        if wanted == self._tf_wanted:
+            return
+        self._tf_wanted = wanted
+        worker = threading.Thread(target=self._toggle_tf, name='pose_tf_toggle')
+        worker.daemon = True
+        worker.start()
+
+    def _toggle_tf(self):
+        with self._tf_toggle:
+            wanted = self._tf_wanted  # the latest wish, if several came while a toggle ran
+            try:
+                if wanted and self._listener is None:
+                    import tf2_ros
+                    self._listener = tf2_ros.TransformListener(self._buffer)
+                    self.tf_error = None  # the next read says how tf is
+                elif not wanted and self._listener is not None:
+                    self._listener.unregister()
+                    self._listener = None
+                    self.tf_error = TF_PAUSED
+            except Exception as error:  # rospy shutting down, the master gone
+                rospy.logwarn('pose: cannot %s the tf listener: %s', 'resume' if wanted else 'pause', error)
 
     def _tf_pose(self):
         # type: () -> Optional[Tuple[float, float, Optional[float]]]
