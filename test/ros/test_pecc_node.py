@@ -326,7 +326,8 @@ class TestAutoPose(unittest.TestCase):
         world.pose.feedback_enabled = False  # move_base stops sending: tf must take over
         fx.wait_for(self.tf_subscribed, 5.0, 'the tf listener resumed')
         fx.wait_for(lambda: fx.close(self.remaining_m(), 10.0, 1e-3), 10.0, 'd_r from tf (10 m)')
-        self.assertEqual(world.observer.diagnostic('Plan and pose')[2].get('pose source'), 'tf')
+        fx.wait_for(lambda: (world.observer.diagnostic('Plan and pose') or (0, '', {}))[2].get('pose source') == 'tf',
+                    5.0, "'pose source' tf in the diagnostics")
         world.move_base.finish('a1', GoalStatus.SUCCEEDED)
         self.assertEqual(world.wait_ledger(1)[-1]['outcome'], 'succeeded')
 
