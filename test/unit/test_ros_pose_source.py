@@ -1,5 +1,6 @@
-"""pecc_node's PoseSource without a master: the tf -> feedback fallback (tf2_ros that cannot be imported,
-as on Melodic with Python 3, or a transform that is missing) and the pose age limit (~pose_timeout_s).
+"""pecc_node's PoseSource without a master: auto's order (the feedback while it is fresh, with the tf
+listener paused, then tf; the feedback alone when tf2_ros cannot be imported, as on Melodic with
+Python 3) and the pose age limit (~pose_timeout_s).
 
 rospy's Subscriber and tf2_ros' Buffer work without init_node, so the class is built as the node builds
 it (what of tf2_ros needs a master left out); messages and transforms are handed to
@@ -7,6 +8,7 @@ it directly, and every time is given explicitly.
 """
 import functools
 import sys
+import time
 
 import pytest
 
@@ -14,7 +16,7 @@ rospy = pytest.importorskip('rospy')
 move_base_msgs = pytest.importorskip('move_base_msgs.msg')
 
 from pecc_ros1.param_checks import ConfigError  # noqa: E402
-from pecc_ros1.ros.robot.pose_source import PoseSource  # noqa: E402
+from pecc_ros1.ros.robot.pose_source import TF_PAUSED, PoseSource  # noqa: E402
 
 TIMEOUT_S = 3.0
 
@@ -80,15 +82,64 @@ def test_pose_source_tf_refuses_to_start_without_tf2_ros(broken_tf2):
         make('tf')
 
 
-def test_auto_uses_feedback_while_the_transform_is_missing_then_tf(tf2_ros):
+def test_auto_takes_the_feedback_while_it_is_fresh_then_tf(tf2_ros):
     source = make('auto')
+    assert source.current(49.9) is None
+    assert 'base_link' in source.tf_error or 'map' in source.tf_error  # no feedback yet: tf's own message
     source._on_feedback(feedback(4.0, 0.0, 50.0))
-    assert source.current(50.1) == (4.0, 0.0)
+    source._buffer.set_transform(transform(4.2, 0.1, 50.0), 'test')
+    assert source.current(50.1) == (4.0, 0.0)  # both fresh: the feedback
     assert source.in_use == 'feedback'
-    assert 'base_link' in source.tf_error or 'map' in source.tf_error  # the lookup's own message
-    source._buffer.set_transform(transform(4.2, 0.1, 50.2), 'test')
-    assert source.current(50.3) == (4.2, 0.1)
+    source._buffer.set_transform(transform(4.5, 0.1, 53.4), 'test')
+    assert source.current(53.5) == (4.5, 0.1)  # the feedback 3.5 s old: tf
     assert source.in_use == 'tf' and source.tf_error is None
+
+
+class FakeListener(object):
+    """tf2_ros.TransformListener without a master: counts the listeners made and unregistered."""
+    made = 0
+    unregistered = 0
+
+    def __init__(self, buffer):
+        FakeListener.made += 1
+
+    def unregister(self):
+        FakeListener.unregistered += 1
+
+
+def wait_until(predicate, timeout_s=5.0):
+    """The pause and the resume run in a thread of their own: wait for their effect."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        assert time.monotonic() < deadline, 'timed out'
+        time.sleep(0.01)
+
+
+def test_auto_pauses_the_tf_listener_while_the_feedback_is_fresh_and_resumes_it(tf2_ros, monkeypatch):
+    monkeypatch.setattr(tf2_ros, 'TransformListener', FakeListener)
+    monkeypatch.setattr(FakeListener, 'made', 0)
+    monkeypatch.setattr(FakeListener, 'unregistered', 0)
+    source = make('auto')
+    assert FakeListener.made == 1  # tf from the start: no feedback yet
+    source._on_feedback(feedback(1.0, 0.0, 10.0))
+    assert source.current(10.2) == (1.0, 0.0)
+    wait_until(lambda: FakeListener.unregistered == 1 and source.tf_error == TF_PAUSED)
+    assert source.current(10.4) == (1.0, 0.0) and FakeListener.made == 1  # still fresh: still paused
+    assert source.current(10.7) == (1.0, 0.0)  # 0.7 s old: still the pose, and tf resumes for what follows
+    wait_until(lambda: FakeListener.made == 2 and source.tf_error is None)
+    assert FakeListener.unregistered == 1
+
+
+def test_auto_resumes_tf_before_a_short_timeout_loses_the_feedback(tf2_ros, monkeypatch):
+    monkeypatch.setattr(tf2_ros, 'TransformListener', FakeListener)
+    monkeypatch.setattr(FakeListener, 'made', 0)
+    monkeypatch.setattr(FakeListener, 'unregistered', 0)
+    source = PoseSource('auto', 'map', 'base_link', '/move_base/feedback', timeout_s=0.6)
+    source._on_feedback(feedback(1.0, 0.0, 10.0))
+    source.current(10.1)
+    wait_until(lambda: FakeListener.unregistered == 1)
+    source.current(10.4)  # 0.4 s old: past half the 0.6 s timeout
+    wait_until(lambda: FakeListener.made == 2)
 
 
 def test_a_transform_ages_by_its_stamp_and_feedback_takes_over(tf2_ros):
