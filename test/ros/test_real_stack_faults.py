@@ -109,7 +109,8 @@ class RealStackFaultsTest(unittest.TestCase):
         recoveries = (world.move_base_lines('recovery', start_s) + world.move_base_lines('Clearing', start_s)
                       + world.move_base_lines('clear', start_s))
         self.assertTrue(recoveries, 'move_base ran its recovery behaviours')
-        self.assertTrue(world.move_base_lines('Aborting', start_s))
+        # move_base's log reaches /rosout on a connection of its own: it may come after the result.
+        fx.wait_for(lambda: world.move_base_lines('Aborting', start_s), 10.0, "move_base's 'Aborting' on /rosout")
         truth = world.sim_task(start_s)
         self.assertEqual(truth['outcome'], 'aborted')
         record = self.ledger(truth['task_id'])
